@@ -1,0 +1,1 @@
+"""Grading for the Robotics I course: variants, release, sandboxed grading, feedback."""

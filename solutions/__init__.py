@@ -1,0 +1,11 @@
+"""Reference solvers for the Robotics I classroom test of 21 November 2014.
+
+Every number on the course site and in every answer key is computed here. Modules:
+
+- :mod:`solutions.transmission` — gear trains, optimal reduction ratio (Exercise 1);
+- :mod:`solutions.transforms` — elementary homogeneous transforms, rotation checks;
+- :mod:`solutions.dh` — classical Denavit-Hartenberg kinematics and frame checks (Exercise 2);
+- :mod:`solutions.workspace` — planar nR workspaces (Exercise 3);
+- :mod:`solutions.cartesian_ik` — the 3P-3R robot with spherical wrist (Exercise 4);
+- :mod:`solutions.scene` — meshcat scenes recorded without a server, for the static site.
+"""
