@@ -1,0 +1,175 @@
+"""Exercise 4: kinematics of the exam's 3P-3R Cartesian robot with a spherical wrist.
+
+DH table (classical convention, A = Rz(theta) Tz(d) Tx(a) Rx(alpha)), joints P P P R R R:
+
+    i   alpha   a   d       theta
+    1   -pi/2   0   q1      0
+    2   -pi/2   0   q2      -pi/2
+    3    0      0   q3      0
+    4   -pi/2   0   0       q4
+    5    pi/2   0   0       q5
+    6    0      0   d_tcp   q6
+
+The prismatic joints only translate, so ``0R3 = [[0,0,1],[0,-1,0],[1,0,0]]`` is constant and the
+wrist centre is ``p_W = (q3, q2, q1)``. With ``R = 0R6 = [n s a]``:
+
+    a = (c5, -s4 s5, c4 s5),   n_x = -s5 c6,   s_x = s5 s6,   p = p_W + d_tcp a.
+
+Inverse kinematics decouples: ``p_W = p - d_tcp a`` gives q1..q3 uniquely; the wrist is a ZYZ
+Euler sequence after ``0R3``, with two regular solutions (``s5 > 0`` and ``s5 < 0``) and, at
+the wrist singularity ``s5 = 0``, a one-parameter family: only ``q4 + q6`` (q5 = 0) or
+``q4 - q6`` (q5 = pi) is determined. Lengths in metres, angles in rad wrapped to (-pi, pi].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import sympy
+
+from solutions import dh
+from solutions._validate import (
+    ROTATION_TOL,
+    finite_array,
+    is_symbolic,
+    positive_scalar,
+    rotation_matrix,
+)
+from solutions.transforms import wrap_angle
+
+#: The exam's data for part b.
+EXAM_D_TCP = 0.15
+EXAM_P_D = (5.0, 2.0, 1.5)
+EXAM_R_D = (
+    (-0.5, 0.5, -math.sqrt(2) / 2),
+    (math.sqrt(2) / 2, math.sqrt(2) / 2, 0.0),
+    (0.5, -0.5, -math.sqrt(2) / 2),
+)
+
+#: ``|s5|`` at or below which the wrist counts as singular (a pure number).
+SINGULAR_TOL = 1e-9
+
+
+def cartesian_3p3r_table(d_tcp: Any) -> dh.DHTable:
+    """The robot's DH table (joints ``"PPPRRR"``), with tool distance ``d_tcp`` > 0 (m).
+
+    >>> cartesian_3p3r_table(0.15).joints
+    'PPPRRR'
+    """
+    d_tcp = positive_scalar("d_tcp", d_tcp)
+    half_pi = sympy.pi / 2 if is_symbolic(d_tcp) else math.pi / 2
+    return dh.DHTable.from_rows(
+        [
+            (-half_pi, 0, 0, 0, "P"),
+            (-half_pi, 0, 0, -half_pi, "P"),
+            (0, 0, 0, 0, "P"),
+            (-half_pi, 0, 0, 0, "R"),
+            (half_pi, 0, 0, 0, "R"),
+            (0, 0, d_tcp, 0, "R"),
+        ]
+    )
+
+
+def forward_kinematics(q: Any, d_tcp: Any):
+    """Direct kinematics ``0T6(q)`` (4x4) of the 3P-3R robot: numeric, or sympy for symbols.
+
+    >>> from solutions.transforms import wrap_angle
+    >>> q = [1.6061, 2.0, 5.1061, np.pi, 3 * np.pi / 4, np.pi / 4]
+    >>> forward_kinematics(q, 0.15)[:3, 3].round(4)
+    array([5. , 2. , 1.5])
+    """
+    return dh.forward_kinematics(cartesian_3p3r_table(d_tcp), q)
+
+
+def wrist_singularity_measure(R: Any) -> float:
+    """``|s5| = sqrt(r23^2 + r33^2)`` of a desired orientation; 0 at the wrist singularity.
+
+    >>> round(wrist_singularity_measure(EXAM_R_D), 6)
+    0.707107
+    """
+    R = rotation_matrix("R", R)
+    return math.hypot(R[1, 2], R[2, 2])
+
+
+@dataclass(frozen=True)
+class IKSolution:
+    """One inverse-kinematics solution, or the one-parameter family at a wrist singularity.
+
+    ``q`` is a joint vector (6,). For a regular solution ``family`` is ``None``. At the
+    singularity ``family`` is ``"q4+q6"`` (q5 = 0) or ``"q4-q6"`` (q5 = pi): every ``q`` with
+    that sum/difference equal to ``family_value`` (mod 2*pi) reaches the pose; ``q`` is the
+    member with ``q4 = 0`` and :meth:`member` gives the others.
+    """
+
+    q: np.ndarray
+    family: str | None = None
+    family_value: float | None = None
+
+    @property
+    def singular(self) -> bool:
+        return self.family is not None
+
+    def member(self, q4: float) -> np.ndarray:
+        """The family member with the given ``q4`` (a regular solution only has itself)."""
+        if self.family is None:
+            return self.q.copy()
+        q6 = self.family_value - q4 if self.family == "q4+q6" else q4 - self.family_value
+        q = self.q.copy()
+        q[3], q[5] = wrap_angle(q4), wrap_angle(q6)
+        return q
+
+
+def cartesian_3p3r_ik(
+    p: Any, R: Any, d_tcp: Any, singular_tol: float = SINGULAR_TOL
+) -> list[IKSolution]:
+    """All inverse-kinematics solutions for TCP position ``p`` (m) and orientation ``R`` = 0R6.
+
+    Regular poses (``|s5| > singular_tol``) have exactly two solutions, ``q5`` of either sign:
+
+        q5 = atan2(+-sqrt(r23^2 + r33^2), r13),
+        q4 = atan2(-r23 / s5, r33 / s5),   q6 = atan2(r12 / s5, -r11 / s5).
+
+    At the singularity one :class:`IKSolution` describes the family: for ``r13 > 0`` (q5 = 0)
+    ``q4 + q6 = atan2(-r21, r31)``; for ``r13 < 0`` (q5 = pi) ``q4 - q6 = atan2(r21, -r31)``
+    (both computed from all four entries of that block, for robustness to rounding).
+    ``R`` must be a rotation within 1e-6; ``d_tcp`` > 0.
+
+    >>> for s in cartesian_3p3r_ik(EXAM_P_D, EXAM_R_D, EXAM_D_TCP):
+    ...     print((s.q / np.r_[1, 1, 1, np.pi, np.pi, np.pi]).round(4))
+    [1.6061 2.     5.1061 1.     0.75   0.25  ]
+    [ 1.6061  2.      5.1061  0.     -0.75   -0.75  ]
+    >>> R03 = [[0, 0, 1], [0, -1, 0], [1, 0, 0]]      # a = x0: wrist stretched, q5 = 0
+    >>> [(s.family, s.family_value) for s in cartesian_3p3r_ik([1, 0, 0], R03, 0.1)]
+    [('q4+q6', 0.0)]
+    """
+    p = finite_array("p", p, (3,))
+    R = rotation_matrix("R", R, ROTATION_TOL)
+    d_tcp = positive_scalar("d_tcp", d_tcp)
+    wrist_centre = p - d_tcp * R[:, 2]
+    q_position = [wrist_centre[2], wrist_centre[1], wrist_centre[0]]  # (q1, q2, q3)
+
+    s5_abs = math.hypot(R[1, 2], R[2, 2])
+    if s5_abs > singular_tol:
+        solutions = []
+        for s5 in (s5_abs, -s5_abs):
+            q5 = math.atan2(s5, R[0, 2])
+            q4 = math.atan2(-R[1, 2] / s5, R[2, 2] / s5)
+            q6 = math.atan2(R[0, 1] / s5, -R[0, 0] / s5)
+            q = np.array(q_position + [wrap_angle(q4), wrap_angle(q5), wrap_angle(q6)])
+            solutions.append(IKSolution(q))
+        return solutions
+
+    if R[0, 2] > 0:  # q5 = 0: r21 = -sin(q4+q6), r31 = cos(q4+q6), r22 = -cos, r32 = -sin
+        family, q5 = "q4+q6", 0.0
+        value = math.atan2(-R[1, 0] - R[2, 1], R[2, 0] - R[1, 1])
+        q6 = value
+    else:  # q5 = pi: r21 = sin(q4-q6), r31 = -cos(q4-q6), r22 = -cos, r32 = -sin
+        family, q5 = "q4-q6", math.pi
+        value = math.atan2(R[1, 0] - R[2, 1], -R[2, 0] - R[1, 1])
+        q6 = -value
+    value = wrap_angle(value)
+    q = np.array(q_position + [0.0, q5, wrap_angle(q6)])
+    return [IKSolution(q, family, value)]

@@ -1,0 +1,117 @@
+"""Exercise 3: the primary workspace of planar nR arms (unlimited joints).
+
+A planar arm with link lengths ``l_1..l_n`` and unlimited revolute joints reaches exactly the
+annulus ``R_in <= r <= R_out`` around its base, with
+
+    R_out = l_1 + ... + l_n,     R_in = max(0, l_max - (sum of the other links)),
+
+whatever the order of the links along the chain: the end effector can fold every link back
+except that the longest one cannot be "cancelled" by shorter ones whose total is smaller.
+Lengths in metres, angles in rad. Joint angles are relative (``q_i`` measured from link i-1).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from solutions._validate import finite_array, positive_scalar
+
+
+def _lengths(lengths: Sequence[float]) -> np.ndarray:
+    values = finite_array("link lengths", lengths)
+    if values.ndim != 1 or values.size == 0:
+        raise ValueError(f"link lengths must be a non-empty list, got shape {values.shape}")
+    for i, value in enumerate(values, start=1):
+        positive_scalar(f"link length l{i}", value)
+    return values
+
+
+def planar_radii(lengths: Sequence[float]) -> tuple[float, float]:
+    """Inner and outer radius ``(R_in, R_out)`` of the workspace of a planar nR arm (m).
+
+    >>> planar_radii([0.4, 0.3])           # the exam's links 2-3 with q1 fixed
+    (0.1..., 0.7)
+    >>> planar_radii([1.0])                 # one link reaches only its circle
+    (1.0, 1.0)
+    """
+    values = _lengths(lengths)
+    total = float(values.sum())
+    longest = float(values.max())
+    return max(0.0, longest - (total - longest)), total
+
+
+def planar_3r_radii(l1: float, l2: float, l3: float) -> tuple[float, float]:
+    """``(R_in, R_out)`` of a planar 3R arm: ``R_in = max(0, l_max - (l_med + l_min))``.
+
+    >>> [round(r, 12) for r in planar_3r_radii(1.0, 0.4, 0.3)]        # exam case a: annulus
+    [0.3, 1.7]
+    >>> planar_3r_radii(0.5, 0.7, 0.5)        # exam case b: full disc
+    (0.0, 1.7)
+    """
+    return planar_radii([l1, l2, l3])
+
+
+def planar_joint_positions(lengths: Sequence[float], q: Any) -> np.ndarray:
+    """Positions of the joints and the end effector, base first: shape ``(..., n+1, 2)``.
+
+    ``q`` has shape ``(..., n)`` (relative joint angles); leading axes are broadcast, so a
+    batch of configurations is one call.
+
+    >>> planar_joint_positions([1.0, 0.4, 0.3], [0.0, np.pi / 2, 0.0]).round(6)
+    array([[0. , 0. ],
+           [1. , 0. ],
+           [1. , 0.4],
+           [1. , 0.7]])
+    """
+    values = _lengths(lengths)
+    angles = np.asarray(q, dtype=float)
+    if angles.shape[-1:] != values.shape:
+        raise ValueError(
+            f"q must have {values.size} joint angles in its last axis, got shape {angles.shape}"
+        )
+    absolute = np.cumsum(angles, axis=-1)
+    steps = values[:, None] * np.stack([np.cos(absolute), np.sin(absolute)], axis=-1)
+    points = np.cumsum(steps, axis=-2)
+    base = np.zeros(points.shape[:-2] + (1, 2))
+    return np.concatenate([base, points], axis=-2)
+
+
+def planar_end_effector(lengths: Sequence[float], q: Any) -> np.ndarray:
+    """End-effector position ``(..., 2)`` of a planar nR arm.
+
+    >>> planar_end_effector([1.0, 0.4, 0.3], [0.0, np.pi, 0.0]).round(6)
+    array([0.3, 0. ])
+    """
+    return planar_joint_positions(lengths, q)[..., -1, :]
+
+
+def is_reachable(lengths: Sequence[float], x: Any, y: Any, tol: float = 0.0) -> Any:
+    """Whether the point(s) ``(x, y)`` lie in the workspace, widened by ``tol`` (m).
+
+    >>> is_reachable([1.0, 0.4, 0.3], [0.2, 0.31, 1.7, 1.71], 0.0)
+    array([False,  True,  True, False])
+    """
+    R_in, R_out = planar_radii(lengths)
+    r = np.hypot(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    inside = (r >= R_in - tol) & (r <= R_out + tol)
+    return bool(inside) if np.ndim(inside) == 0 else inside
+
+
+def sample_reachable(lengths: Sequence[float], n: int, seed: int = 0) -> np.ndarray:
+    """``n`` end-effector points from uniformly random joint angles: shape ``(n, 2)``.
+
+    The samples are reachable by construction, so their radii bound the workspace from inside.
+
+    >>> points = sample_reachable([1.0, 0.4, 0.3], 1000, seed=1)
+    >>> points.shape, bool(np.all(np.hypot(*points.T) <= 1.7 + 1e-12))
+    ((1000, 2), True)
+    """
+    if int(n) != n or n < 1:
+        raise ValueError(f"n must be a positive whole number of samples, got {n!r}")
+    values = _lengths(lengths)
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-np.pi, np.pi, size=(int(n), values.size))
+    return planar_end_effector(values, q)
