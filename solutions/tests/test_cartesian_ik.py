@@ -1,0 +1,151 @@
+"""3P-3R robot: the exam's published results, FK o IK = identity, singular families."""
+
+import math
+
+import numpy as np
+import pytest
+import sympy
+
+from solutions import cartesian_ik as ck
+from solutions import dh
+from solutions.transforms import angle_distance
+
+PI = math.pi
+PUBLISHED = [
+    (1.6061, 2.0, 5.1061, PI, 3 * PI / 4, PI / 4),
+    (1.6061, 2.0, 5.1061, 0.0, -3 * PI / 4, -3 * PI / 4),
+]
+
+
+def random_rotation(rng) -> np.ndarray:
+    q = rng.normal(size=4)
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def assert_reaches(q, p, R, d_tcp, atol=1e-9):
+    T = ck.forward_kinematics(q, d_tcp)
+    np.testing.assert_allclose(T[:3, 3], p, atol=atol)
+    np.testing.assert_allclose(T[:3, :3], R, atol=atol)
+
+
+def test_symbolic_direct_kinematics_equals_the_exams():
+    q1, q2, q3, q4, q5, q6, d = sympy.symbols("q1:7 d_TCP")
+    T = ck.forward_kinematics([q1, q2, q3, q4, q5, q6], d)
+    s4, c4, s5, c5, s6, c6 = (f(v) for v in (q4, q5, q6) for f in (sympy.sin, sympy.cos))
+    n = [-s5 * c6, -s4 * c5 * c6 - c4 * s6, c4 * c5 * c6 - s4 * s6]
+    s = [s5 * s6, s4 * c5 * s6 - c4 * c6, -c4 * c5 * s6 - s4 * c6]
+    a = [c5, -s4 * s5, c4 * s5]
+    p = [q3 + d * c5, q2 - d * s4 * s5, q1 + d * c4 * s5]
+    expected = sympy.Matrix(
+        [[*row, pi] for row, pi in zip(zip(n, s, a, strict=True), p, strict=True)] + [[0, 0, 0, 1]]
+    )
+    assert sympy.simplify(T - expected) == sympy.zeros(4, 4)
+    T03 = dh.link_frames(ck.cartesian_3p3r_table(d), [q1, q2, q3, q4, q5, q6])[3]
+    assert sympy.simplify(T03[:3, :3]) == sympy.Matrix([[0, 0, 1], [0, -1, 0], [1, 0, 0]])
+    assert sympy.simplify(T03[:3, 3]) == sympy.Matrix([q3, q2, q1])
+
+
+def test_published_solutions_reach_the_target():
+    for q in PUBLISHED:
+        assert_reaches(q, ck.EXAM_P_D, ck.EXAM_R_D, ck.EXAM_D_TCP, atol=1e-4)
+
+
+def test_ik_returns_the_published_solutions():
+    solutions = ck.cartesian_3p3r_ik(ck.EXAM_P_D, ck.EXAM_R_D, ck.EXAM_D_TCP)
+    assert len(solutions) == 2 and not any(s.singular for s in solutions)
+    for got, want in zip(solutions, PUBLISHED, strict=True):
+        np.testing.assert_allclose(got.q[:3], want[:3], atol=5e-5)  # published to 4 decimals
+        assert angle_distance(got.q[3:], want[3:]).max() < 1e-12
+    assert ck.wrist_singularity_measure(ck.EXAM_R_D) ** 2 == pytest.approx(0.5)
+
+
+def test_ik_then_fk_is_the_identity_on_random_poses():
+    rng = np.random.default_rng(2014)
+    for _ in range(1000):
+        R = random_rotation(rng)
+        p = rng.uniform(-5, 5, 3)
+        d_tcp = rng.uniform(0.01, 1.0)
+        solutions = ck.cartesian_3p3r_ik(p, R, d_tcp)
+        assert len(solutions) == 2
+        assert not np.allclose(solutions[0].q, solutions[1].q)
+        for s in solutions:
+            assert np.all(np.abs(s.q[3:]) <= PI)
+            assert_reaches(s.q, p, R, d_tcp)
+
+
+def test_fk_then_ik_contains_the_original_configuration():
+    rng = np.random.default_rng(21)
+    for _ in range(300):
+        q = np.concatenate([rng.uniform(-3, 3, 3), rng.uniform(-PI, PI, 3)])
+        d_tcp = rng.uniform(0.05, 0.5)
+        T = ck.forward_kinematics(q, d_tcp)
+        solutions = ck.cartesian_3p3r_ik(T[:3, 3], T[:3, :3], d_tcp)
+        distance = [
+            np.abs(s.q[:3] - q[:3]).max() + angle_distance(s.q[3:], q[3:]).max() for s in solutions
+        ]
+        assert min(distance) < 1e-8
+
+
+@pytest.mark.parametrize("q5", [1e-3, 1e-6, 1e-8, -1e-8, PI - 1e-6, -PI + 1e-8])
+def test_near_singular_poses_are_still_regular_and_exact(q5):
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        q = np.array([*rng.uniform(-2, 2, 3), rng.uniform(-PI, PI), q5, rng.uniform(-PI, PI)])
+        T = ck.forward_kinematics(q, 0.2)
+        solutions = ck.cartesian_3p3r_ik(T[:3, 3], T[:3, :3], 0.2)
+        assert len(solutions) == 2 and not solutions[0].singular
+        for s in solutions:
+            assert_reaches(s.q, T[:3, 3], T[:3, :3], 0.2, atol=1e-8)
+
+
+@pytest.mark.parametrize(
+    ("q5", "family"), [(0.0, "q4+q6"), (PI, "q4-q6"), (1e-12, "q4+q6"), (PI - 1e-12, "q4-q6")]
+)
+def test_singular_poses_give_the_one_parameter_family(q5, family):
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        q = np.array([*rng.uniform(-2, 2, 3), rng.uniform(-PI, PI), q5, rng.uniform(-PI, PI)])
+        T = ck.forward_kinematics(q, 0.3)
+        (solution,) = ck.cartesian_3p3r_ik(T[:3, 3], T[:3, :3], 0.3)
+        assert solution.family == family and solution.singular
+        fixed = q[3] + q[5] if family == "q4+q6" else q[3] - q[5]
+        assert angle_distance(solution.family_value, fixed) < 1e-9
+        assert solution.q[3] == 0.0
+        for t in (0.0, 1.0, -2.5, PI):
+            member = solution.member(t)
+            assert member[3] == pytest.approx(t if t != PI else PI)
+            assert_reaches(member, T[:3, 3], T[:3, :3], 0.3, atol=1e-9)
+
+
+def test_singular_tolerance_is_a_parameter():
+    q = np.array([0.0, 0.0, 0.0, 0.3, 1e-7, 0.2])
+    T = ck.forward_kinematics(q, 0.1)
+    assert len(ck.cartesian_3p3r_ik(T[:3, 3], T[:3, :3], 0.1)) == 2
+    (family,) = ck.cartesian_3p3r_ik(T[:3, 3], T[:3, :3], 0.1, singular_tol=1e-6)
+    assert family.family == "q4+q6" and family.family_value == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(
+    ("p", "R", "d_tcp", "message"),
+    [
+        ((5, 2, 1.5), np.diag([1.0, 1.0, -1.0]), 0.15, "det R = -1"),
+        ((5, 2, 1.5), 1.01 * np.eye(3), 0.15, r"R\^T R differs from I"),
+        ((5, 2, 1.5), np.eye(3), 0.0, "d_tcp must be positive"),
+        ((5, 2, 1.5), np.eye(3), -0.1, "d_tcp must be positive"),
+        ((5, 2), np.eye(3), 0.15, r"p must have shape \(3,\)"),
+        ((5, 2, math.nan), np.eye(3), 0.15, "p must contain only finite numbers"),
+        ((5, 2, 1.5), np.eye(2), 0.15, r"R must have shape \(3, 3\)"),
+        ((5, 2, 1.5), [[math.inf, 0, 0], [0, 1, 0], [0, 0, 1]], 0.15, "R must contain only"),
+        ((5, 2, 1.5), np.eye(3), math.inf, "d_tcp must be a finite number"),
+    ],
+)
+def test_bad_input_names_the_problem(p, R, d_tcp, message):
+    with pytest.raises(ValueError, match=message):
+        ck.cartesian_3p3r_ik(p, R, d_tcp)

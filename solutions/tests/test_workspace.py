@@ -1,0 +1,90 @@
+"""Planar workspace radii against dense sampling of the joint space."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from solutions import workspace as ws
+
+
+def sampled_radii(lengths, n_grid=72):
+    """Radii of the end effector over a full grid of joint angles (independent of the formula)."""
+    grid = np.linspace(-np.pi, np.pi, n_grid, endpoint=False)
+    q = np.array(list(itertools.product(grid, repeat=len(lengths))))
+    r = np.hypot(*ws.planar_end_effector(lengths, q).T)
+    return r.min(), r.max()
+
+
+def grid_resolution(lengths, n_grid=72):
+    # Worst radial miss of a grid point: each joint off by half a step moves the tip by at most
+    # (step/2) x (distance from that joint to the tip) <= (step/2) x total length.
+    return len(lengths) * (np.pi / n_grid) * sum(lengths)
+
+
+@pytest.mark.parametrize(
+    ("lengths", "expected"),
+    [((1.0, 0.4, 0.3), (0.3, 1.7)), ((0.5, 0.7, 0.5), (0.0, 1.7))],
+)
+def test_exam_cases(lengths, expected):
+    R_in, R_out = ws.planar_3r_radii(*lengths)
+    assert (R_in, R_out) == pytest.approx(expected)
+    r_min, r_max = sampled_radii(lengths)
+    assert r_max == pytest.approx(R_out, abs=1e-9)  # q2 = q3 = 0 is on the grid
+    assert R_in - 1e-9 <= r_min <= R_in + grid_resolution(lengths)
+
+
+def test_figure_3_construction_links_2_and_3():
+    assert ws.planar_radii([0.4, 0.3]) == pytest.approx((0.1, 0.7))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_link_lengths_and_orders(seed):
+    rng = np.random.default_rng(seed)
+    lengths = rng.uniform(0.05, 1.0, 3)
+    if seed == 0:  # the boundary case: l_max equals the sum of the other two
+        lengths = np.array([0.3, 0.5, 0.2])
+    R_in, R_out = ws.planar_3r_radii(*lengths)
+    for order in itertools.permutations(lengths):  # the order along the chain is irrelevant
+        assert ws.planar_3r_radii(*order) == pytest.approx((R_in, R_out))
+    r_min, r_max = sampled_radii(lengths, 48)
+    resolution = grid_resolution(lengths, 48)
+    assert R_out - resolution <= r_max <= R_out + 1e-12
+    assert R_in - 1e-12 <= r_min <= R_in + resolution
+
+
+def test_boundary_case_reaches_the_base():
+    lengths = (0.3, 0.5, 0.2)
+    assert ws.planar_3r_radii(*lengths)[0] == 0.0
+    tip = ws.planar_end_effector(lengths, [0.0, np.pi, np.pi])  # out 0.3, back 0.5, out 0.2
+    np.testing.assert_allclose(tip, [0.0, 0.0], atol=1e-12)
+
+
+def test_samples_lie_inside_and_fill_the_annulus():
+    lengths = (1.0, 0.4, 0.3)
+    points = ws.sample_reachable(lengths, 20000, seed=3)
+    r = np.hypot(*points.T)
+    assert ws.is_reachable(lengths, *points.T).all()
+    assert r.min() < 0.3 + 0.02 and r.max() > 1.7 - 0.02
+    assert not ws.is_reachable(lengths, 0.29, 0.0) and not ws.is_reachable(lengths, 0.0, 1.71)
+
+
+def test_joint_positions_batch_shape():
+    q = np.zeros((5, 4, 3))
+    assert ws.planar_joint_positions([1, 1, 1], q).shape == (5, 4, 4, 2)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: ws.planar_3r_radii(1.0, 0.0, 0.3), "link length l2 must be positive"),
+        (lambda: ws.planar_3r_radii(1.0, -0.4, 0.3), "link length l2 must be positive"),
+        (lambda: ws.planar_3r_radii(1.0, float("nan"), 0.3), "only finite numbers"),
+        (lambda: ws.planar_radii([]), "non-empty"),
+        (lambda: ws.planar_joint_positions([1, 1, 1], [0, 0]), "3 joint angles"),
+        (lambda: ws.sample_reachable([1, 1], 0), "positive whole number"),
+    ],
+)
+def test_bad_input_names_the_problem(call, message):
+    with pytest.raises(ValueError, match=message):
+        call()
