@@ -1,0 +1,116 @@
+"""Exports: values the grader asks the kernel for after the cells, as JSON-plain data.
+
+Each export is Python source whose last line is an expression. Inside the kernel it runs as a
+cell of its own; the value is serialised there to a JSON string, which comes back through the
+reply's ``user_expressions`` under a per-run random name, and is parsed and checked here. The
+grader therefore never holds a kernel object (whose ``__eq__`` or ``__float__`` might lie),
+only ``None``/``bool``/``int``/``float``/``str``/``list``/``dict`` (NaN and infinities allowed).
+
+Examples
+--------
+>>> code, expr = export_request("import math\\nmath.pi / 2", nonce="n1")
+>>> print(code.splitlines()[-1])
+__ag_value_n1 = math.pi / 2
+>>> expr
+'__ag_dump_n1(__ag_value_n1)'
+>>> parse_value(repr('{"q": [1.5, NaN]}'), 1000)
+{'q': [1.5, nan]}
+>>> export_request("x = 1", nonce="n1")
+Traceback (most recent call last):
+...
+ValueError: an export's last line must be an expression, got Assign
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+from typing import Any
+
+# Runs inside the kernel, defined in the export's own cell. numpy values are the usual answer
+# types, so they are turned into lists/scalars; anything else that is not JSON is refused.
+_DUMP = """
+def __ag_dump_{nonce}(value):
+    import json
+    def plain(o):
+        if type(o).__module__ == "numpy" and hasattr(o, "tolist"):
+            return o.tolist()
+        raise TypeError(f"a {{type(o).__name__}} is not JSON-plain data")
+    return json.dumps(value, allow_nan=True, default=plain)
+"""
+
+
+def check_source(name: str, source: str) -> None:
+    """Raise ValueError naming the export if ``source`` is not code ending in an expression."""
+    try:
+        export_request(source, nonce="check")
+    except ValueError as exc:
+        raise ValueError(f"export {name!r}: {exc}") from None
+
+
+def export_request(source: str, *, nonce: str) -> tuple[str, str]:
+    """The cell code and the user expression that return ``source``'s value as JSON text."""
+    if not isinstance(source, str):
+        raise ValueError(f"an export's source must be a string, got {type(source).__name__}")
+    try:
+        tree = ast.parse(source)
+    except SyntaxError as exc:
+        where = f"{exc.msg} (line {exc.lineno})"
+        raise ValueError(f"an export's source does not parse: {where}") from None
+    if not tree.body or not isinstance(tree.body[-1], ast.Expr):
+        kind = type(tree.body[-1]).__name__ if tree.body else "nothing"
+        raise ValueError(f"an export's last line must be an expression, got {kind}")
+    last = tree.body[-1]
+    assert isinstance(last, ast.Expr)
+    target = ast.Name(id=f"__ag_value_{nonce}", ctx=ast.Store())
+    tree.body[-1] = ast.Assign(targets=[target], value=last.value, lineno=last.lineno)
+    code = _DUMP.format(nonce=nonce) + ast.unparse(ast.fix_missing_locations(tree))
+    return code, f"__ag_dump_{nonce}(__ag_value_{nonce})"
+
+
+def parse_value(text_plain: object, limit: int) -> Any:
+    """The export value from the ``text/plain`` repr of the JSON string the kernel made.
+
+    Raises ValueError with a one-line reason when it is not a JSON string of at most
+    ``limit`` bytes holding plain data.
+    """
+    if not isinstance(text_plain, str):
+        raise ValueError("the kernel sent no value")
+    if len(text_plain) > 6 * limit + 2:  # a repr escapes each byte into at most 4-6 chars
+        raise ValueError(f"the value is larger than {limit} bytes of JSON")
+    try:
+        text = ast.literal_eval(text_plain)
+    except (ValueError, SyntaxError, MemoryError, RecursionError, TypeError):
+        raise ValueError("the kernel did not send a JSON string") from None
+    if not isinstance(text, str):
+        raise ValueError("the kernel did not send a JSON string")
+    if len(text.encode("utf-8", "replace")) > limit:
+        raise ValueError(f"the value is larger than {limit} bytes of JSON")
+    try:
+        value = json.loads(text)
+    except (ValueError, RecursionError):
+        raise ValueError("the value is not valid JSON") from None
+    _check_plain(value, 0)
+    return value
+
+
+def _check_plain(value: Any, depth: int) -> None:
+    # json.loads builds nothing but these types; checking again costs little and guards the
+    # promise to the grading layer if the parsing above ever changes.
+    if depth > 100:
+        raise ValueError("the value is nested more than 100 levels deep")
+    if value is None or type(value) in (bool, int, str):
+        return
+    if type(value) is float:
+        return
+    if type(value) is list:
+        for item in value:
+            _check_plain(item, depth + 1)
+        return
+    if type(value) is dict:
+        for key, item in value.items():
+            if type(key) is not str:
+                raise ValueError("a dict key is not a string")
+            _check_plain(item, depth + 1)
+        return
+    raise ValueError(f"a {type(value).__name__} is not JSON-plain data")

@@ -1,0 +1,255 @@
+"""One Jupyter kernel process and the two ZMQ channels the grader uses to drive it.
+
+We launch ``ipykernel`` ourselves (no KernelManager): the command line comes from
+:mod:`.sandbox`, the transport is ``ipc`` (unix sockets in one private directory, since the
+sandbox has no network at all), and the grader's sockets refuse oversized frames and queue
+only a few messages, so a hostile kernel cannot make the grader hold more than a bounded
+amount of its output in memory.
+
+Examples
+--------
+>>> Kernel.frame_limit(Limits(output_bytes=200_000, export_bytes=1_000_000))
+4000000
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any
+
+import zmq
+from jupyter_client.session import Session
+
+from .results import Limits
+from .sandbox import allocate_uid, kernel_argv, kernel_env, release_uid
+
+_PORTS = {"shell_port": 1, "iopub_port": 2, "stdin_port": 3, "control_port": 4, "hb_port": 5}
+_POLL_MS = 50  # how often a waiting grader looks at whether the kernel process still lives
+
+
+class KernelDied(Exception):
+    """The kernel process ended while the grader was waiting for it."""
+
+
+class Kernel:
+    """A fresh kernel in (or, if ``sandbox`` is false, outside) the sandbox, and its channels.
+
+    Use as a context manager: leaving it kills every process the kernel started and removes
+    its files.
+    """
+
+    def __init__(self, limits: Limits, *, sandbox: bool) -> None:
+        self.limits = limits
+        self.sandbox = sandbox
+        self.uid: int | None = None
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.ctx: zmq.Context[Any] | None = None
+        self._dir = tempfile.mkdtemp(prefix="agx-")  # 0700: other host users see nothing
+        self.ipc_dir = os.path.join(self._dir, "k")
+        self.home = self.ipc_dir if sandbox else os.path.join(self._dir, "home")
+        self.log_path = os.path.join(self._dir, "kernel.log")
+        self.session = Session(key=secrets.token_hex(32).encode(), username="grader")
+        self.descendants: set[int] = set()
+
+    @staticmethod
+    def frame_limit(limits: Limits) -> int:
+        """Largest ZMQ frame the grader accepts: room for capped output and an export."""
+        return max(1_000_000, 4 * limits.export_bytes, 4 * limits.output_bytes)
+
+    # -- life cycle -----------------------------------------------------------------------
+    def start(self) -> None:
+        """Launch the kernel process and connect the shell and iopub channels (no waiting)."""
+        os.mkdir(self.ipc_dir)
+        os.chmod(self.ipc_dir, 0o777)  # the kernel's uid binds its sockets here; locked later
+        conn = os.path.join(self.ipc_dir, "kernel.json")
+        info = dict(
+            _PORTS,
+            ip=os.path.join(self.ipc_dir, "s"),
+            transport="ipc",
+            key=self.session.key.decode(),
+            signature_scheme="hmac-sha256",
+            kernel_name="",
+        )
+        with open(conn, "w") as f:
+            json.dump(info, f)
+        os.chmod(conn, 0o644)
+        cmd = [
+            sys.executable,
+            "-m",
+            "ipykernel_launcher",
+            "-f",
+            conn,
+            "--HistoryManager.enabled=False",
+            "--IPKernelApp.capture_fd_output=True",
+        ]
+        if self.sandbox:
+            self.uid = allocate_uid()
+            cwd = None
+            env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin")}
+        else:
+            cwd = os.path.join(self._dir, "work")
+            os.makedirs(cwd)
+            os.makedirs(self.home)
+            env = kernel_env(self.home)
+        argv = kernel_argv(
+            cmd, self.limits, sandbox=self.sandbox, uid=self.uid, ipc_dir=self.ipc_dir
+        )
+        self._connect(info)
+        with open(self.log_path, "wb") as log:
+            self.proc = subprocess.Popen(
+                argv,
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=log,
+                cwd=cwd,
+                env=env,
+                start_new_session=True,
+                close_fds=True,
+            )
+
+    def _connect(self, info: dict[str, Any]) -> None:
+        self.ctx = zmq.Context()
+        # Defaults for every socket of this context: drop a peer sending an oversized frame,
+        # queue few messages, reconnect fast (the kernel binds a few hundred ms after us).
+        self.ctx.setsockopt(zmq.MAXMSGSIZE, self.frame_limit(self.limits))
+        self.ctx.setsockopt(zmq.RCVHWM, 64)
+        self.ctx.setsockopt(zmq.LINGER, 0)
+        self.ctx.setsockopt(zmq.RECONNECT_IVL, 20)
+        base = f"ipc://{info['ip']}-"
+        self.shell = self.ctx.socket(zmq.DEALER)
+        self.shell.connect(base + str(info["shell_port"]))
+        self.iopub = self.ctx.socket(zmq.SUB)
+        self.iopub.setsockopt(zmq.SUBSCRIBE, b"")
+        self.iopub.connect(base + str(info["iopub_port"]))
+        self.poller = zmq.Poller()
+        self.poller.register(self.shell, zmq.POLLIN)
+        self.poller.register(self.iopub, zmq.POLLIN)
+
+    def lock_files(self) -> None:
+        """Once the kernel has bound its sockets, its uid may no longer write in that directory.
+
+        Otherwise student code could fill the grader's disk one capped file at a time.
+        """
+        os.chmod(self.ipc_dir, 0o555)
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def exit_signal(self) -> int | None:
+        """The signal that ended the kernel, if one did (bwrap reports it as 128 + signal)."""
+        if self.proc is None or self.proc.returncode is None:
+            return None
+        rc = self.proc.returncode
+        if rc < 0:
+            return -rc
+        if self.sandbox and rc > 128:
+            return rc - 128
+        return None
+
+    def log_tail(self, size: int = 600) -> str:
+        try:
+            with open(self.log_path, "rb") as f:
+                f.seek(max(0, os.path.getsize(self.log_path) - size))
+                return f.read().decode("utf-8", "replace").strip()
+        except OSError:
+            return ""
+
+    def remember_descendants(self) -> None:
+        """Unsandboxed runs: note the kernel's children now, to kill them at the end."""
+        import psutil
+
+        if self.sandbox or not self.alive():
+            return
+        try:
+            kids = psutil.Process(self.proc.pid).children(recursive=True)  # type: ignore[union-attr]
+        except psutil.Error:
+            return
+        self.descendants.update(k.pid for k in kids)
+
+    def kill(self) -> None:
+        """Kill the kernel and everything it started; idempotent."""
+        import psutil
+
+        if self.proc is not None:
+            self.remember_descendants()
+            if self.proc.poll() is None:
+                try:  # the whole session: prlimit/bwrap and, unsandboxed, the kernel's children
+                    os.killpg(self.proc.pid, signal.SIGKILL)
+                except OSError:
+                    self.proc.kill()
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=5)
+        for pid in self.descendants:
+            try:
+                psutil.Process(pid).kill()
+            except psutil.Error:
+                pass
+        if self.uid is not None:
+            # The PID namespace dies with bwrap; this is the safety net that proves it: any
+            # process still carrying this run's own uid is ours, and goes.
+            for p in psutil.process_iter(["uids"]):
+                try:
+                    uids = p.info["uids"]
+                    if uids and self.uid in (uids.real, uids.effective):
+                        p.kill()
+                except psutil.Error:
+                    pass
+
+    def close(self) -> None:
+        self.kill()
+        if self.ctx is not None:
+            self.ctx.destroy(linger=0)
+            self.ctx = None
+        if self.uid is not None:
+            release_uid(self.uid)
+            self.uid = None
+        try:
+            os.chmod(self.ipc_dir, 0o700)
+        except OSError:
+            pass
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+    def __enter__(self) -> Kernel:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- messages -------------------------------------------------------------------------
+    def send(self, msg_type: str, content: dict[str, Any]) -> str:
+        msg = self.session.send(self.shell, msg_type, content)
+        return msg["header"]["msg_id"]
+
+    def recv(self, deadline: float) -> tuple[str, dict[str, Any]] | None:
+        """The next message from shell or iopub before ``deadline``, as (channel, message).
+
+        Returns None at the deadline; raises KernelDied when the kernel process has ended.
+        Messages that fail the HMAC check or do not parse are dropped.
+        """
+        while True:
+            now = time.monotonic()
+            if now >= deadline:
+                return None
+            timeout = min(_POLL_MS, max(1, int((deadline - now) * 1000)))
+            ready = dict(self.poller.poll(timeout))
+            for sock, name in ((self.shell, "shell"), (self.iopub, "iopub")):
+                if sock in ready:
+                    frames = sock.recv_multipart(copy=True)
+                    try:
+                        _, parts = self.session.feed_identities(frames, copy=True)
+                        return name, self.session.deserialize(parts, content=True, copy=True)
+                    except Exception:  # forged, truncated or garbled: not from our kernel
+                        continue
+            if not ready and not self.alive():
+                raise KernelDied()
