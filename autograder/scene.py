@@ -1,0 +1,65 @@
+"""The Puma 560 in a student's shown configuration, drawn as a 3D picture of its DH frames.
+
+Rendered in the grader at release time and attached to the notebook's markdown (a PNG
+attachment), so the student's notebook needs no drawing code that would give the table away.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+from collections.abc import Sequence
+
+import numpy as np
+
+from solutions import dh
+
+ATTACHMENT = "configuration.png"
+SCENE_CELL = "scene"
+
+
+def render_configuration(q: Sequence[float], dpi: int = 80) -> bytes:
+    """PNG bytes: links as a polyline through the frame origins, x/y/z axes red/green/blue.
+
+    >>> render_configuration(dh.PUMA560_SHOWN_Q)[:4]
+    b'\\x89PNG'
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    table = dh.puma560_exam_table(**dh.PUMA560_DIMENSIONS)
+    frames = [np.asarray(T, dtype=float) for T in dh.link_frames(table, list(q))]
+    fig = Figure(figsize=(6, 5))
+    ax = fig.add_subplot(projection="3d")
+    origins = np.array([T[:3, 3] for T in frames])
+    ax.plot(*origins.T, color="0.3", lw=4, alpha=0.6)
+    size = 0.12
+    for i, T in enumerate(frames):
+        for k, colour in enumerate("rgb"):
+            end = T[:3, 3] + size * T[:3, k]
+            ax.plot(*np.c_[T[:3, 3], end], color=colour, lw=2)
+            ax.text(*end, "xyz"[k] + str(i), color=colour, fontsize=7)
+    ax.set_xlabel("x0 [m]")
+    ax.set_ylabel("y0 [m]")
+    ax.set_zlabel("z0 [m]")
+    span = np.ptp(origins, axis=0).max() / 2 + size
+    centre = origins.mean(axis=0)
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+        setter(c - span, c + span)
+    ax.set_title("Your configuration: frames 0..6 (x red, y green, z blue)")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+def attach_configuration(nb, q: Sequence[float]) -> None:
+    """Replace the scene markdown cell's attachment with the picture of ``q``."""
+    for cell in nb.cells:
+        meta = cell.get("metadata", {}).get("nbgrader", {})
+        if cell.cell_type == "markdown" and meta.get("grade_id") == SCENE_CELL:
+            png = base64.b64encode(render_configuration(q)).decode()
+            cell["attachments"] = {ATTACHMENT: {"image/png": png}}
+            return
+    raise KeyError("the puma_dh notebook has no scene cell")
