@@ -243,9 +243,10 @@ def _y_to(direction: np.ndarray) -> np.ndarray:
 
 
 def new_scene(
-    camera: Sequence[float] = (2.0, -2.4, 1.6),
+    camera: Sequence[float] = (1.6, -2.0, 1.3),
     target: Sequence[float] = (0.0, 0.0, 0.4),
-    grid: bool = True,
+    grid: float | None = 4.0,
+    fov: float = 40.0,
 ) -> meshcat.Visualizer:
     """A serverless meshcat visualizer with a light background and a sensible camera.
 
@@ -254,20 +255,33 @@ def new_scene(
     camera, target
         Camera position and the point it orbits around, in world coordinates (m).
     grid
-        Keep meshcat's 10 m x 10 m ground grid (0.5 m spacing) as a scale reference.
+        Edge of the square ground grid in metres (40 x 40 squares: 10 cm by default), or
+        ``None`` for no grid.
+    fov
+        Vertical field of view in degrees (meshcat's 75 makes a 1 m robot look distant).
 
     Example
     -------
     >>> vis = new_scene(camera=(3, 0, 1), target=(0, 0, 0))
     >>> isinstance(vis.window, SceneRecorder), len(vis.window.commands())
-    (True, 5)
+    (True, 7)
+    >>> new_scene(grid=-1)
+    Traceback (most recent call last):
+    ...
+    ValueError: grid must be a positive finite number, got -1
     """
     vis = meshcat.Visualizer(window=SceneRecorder())
     vis["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
     vis["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
     vis["/Axes"].set_property("visible", False)  # our frames carry their own axes
-    if not grid:
+    if grid is None:
         vis["/Grid"].set_property("visible", False)
+    else:
+        k = _positive(grid, "grid") / 20  # meshcat's GridHelper is 20 m wide
+        vis["/Grid"].set_property("scale", [k, k, k])
+    if not 1 <= fov <= 120:
+        raise ValueError(f"fov must be between 1 and 120 degrees, got {fov!r}")
+    vis["/Cameras/default/rotated/<object>"].set_property("fov", float(fov))
     set_camera(vis, camera, target)
     return vis
 
@@ -283,9 +297,9 @@ def set_camera(vis: meshcat.Visualizer, position: Sequence[float], target: Seque
     -------
     >>> vis = new_scene()
     >>> set_camera(vis, (1, -1, 1.5), (0, 0, 0.5))
-    >>> [c for c in map(umsgpack.unpackb, vis.window.commands()) if c["path"].endswith(">")][0]
-    {'type': 'set_property', 'path': '/Cameras/default/rotated/<object>', 'property': 'position', \
-'value': [1, 1, 1]}
+    >>> cmds = map(umsgpack.unpackb, vis.window.commands())
+    >>> [c["value"] for c in cmds if c.get("property") == "position"]
+    [[1, 1, 1]]
     """
     p, t = _point(position, "position"), _point(target, "target")
     d = p - t
@@ -322,6 +336,7 @@ _BOOTSTRAP = (
     "var v=new MeshCat.Viewer(p);"
     "s.commands.forEach(function(c){var b=atob(c),a=new Uint8Array(b.length);"
     "for(var i=0;i<b.length;i++)a[i]=b.charCodeAt(i);v.handle_command_bytearray(a);});"
+    "v.set_3d_pane_size();"  # applies a camera fov set by the commands
 )
 
 
@@ -448,6 +463,9 @@ def draw_link(
     color: int = 0x8C8C8C,
 ) -> None:
     """A cylinder of ``radius`` from point ``p0`` to point ``p1`` (a link, a rod).
+
+    The points are in the coordinates of ``vis_path``'s parent: the cylinder's pose becomes
+    ``vis_path``'s transform, so to move a link, animate its parent node.
 
     Example
     -------

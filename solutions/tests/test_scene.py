@@ -49,7 +49,7 @@ def test_delete_prunes_subtree_and_root_delete_clears_everything():
 
 
 def test_last_property_value_wins():
-    vis = scene.new_scene(grid=False)
+    vis = scene.new_scene(grid=None)
     vis["/Grid"].set_property("visible", True)
     props = [c for c in decoded(vis) if c["path"] == "/Grid"]
     assert [(c["property"], c["value"]) for c in props] == [("visible", True)]
@@ -169,9 +169,7 @@ def test_infinite_repetitions_survive_packing():
 
 
 def registered(fragment):
-    m = re.search(r"window\.meshcatScenes\.push\((\{.*?\})\);</script>", fragment) or re.search(
-        r"\.push\((\{.*?\})\);</script>", fragment
-    )
+    m = re.search(r"\.push\((\{.*?\})\);</script>", fragment)
     assert m, "no scene registration in the fragment"
     return json.loads(m.group(1))
 

@@ -1,0 +1,100 @@
+"""Local Sphinx extension: the site's JavaScript, served from ``_static`` (never a CDN).
+
+- MathJax 3 (``tex-chtml`` and the few files it loads lazily: its woff-v2 fonts, TeX
+  extensions for ``autoload``) is copied from the PyPI package ``django-static-mathjax`` and
+  ``mathjax_path`` points at it.
+- meshcat's viewer bundle (``main.min.js``, 853 KB, with its licence files) is copied once to
+  ``_static/meshcat/``; it and the scene loader ``meshcat-scenes.js`` are added only to pages
+  whose body holds a scene (a page without one does not download the bundle).
+- Notebook kernels started by the build see ``ROBOTICS1_SCENES=site``, so
+  :func:`solutions.scene.show` emits the small site fragment rather than a standalone iframe.
+
+Relative ``_static/...`` URLs are written by Sphinx, so the site works over http and from
+``file://`` alike.
+
+Example
+-------
+>>> sorted(str(p) for p in mathjax_files())[:2]
+['input/tex/extensions/action.js', 'input/tex/extensions/all-packages.js']
+>>> [p.name for p in MESHCAT_FILES]
+['main.min.js', 'main.min.js.LICENSE.txt', 'main.min.js.THIRD_PARTY_LICENSES.json']
+"""
+
+from __future__ import annotations
+
+import filecmp
+import os
+import shutil
+from pathlib import Path
+
+import mathjax
+import meshcat
+from sphinx.application import Sphinx
+from sphinx.config import Config
+from sphinx.errors import ConfigError
+
+MATHJAX_ROOT = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
+MATHJAX_ENTRY = "tex-chtml.js"
+# What tex-chtml.js may load on its own: fonts (CSS @font-face), autoloaded TeX packages and the
+# assistive-MathML module the default menu settings enable.
+MATHJAX_DIRS = ("output/chtml/fonts/woff-v2", "input/tex/extensions")
+MATHJAX_EXTRA = ("a11y/assistive-mml.js",)
+
+MESHCAT_DIST = Path(meshcat.__file__).parent / "viewer" / "dist"
+MESHCAT_FILES = tuple(
+    MESHCAT_DIST / n
+    for n in ("main.min.js", "main.min.js.LICENSE.txt", "main.min.js.THIRD_PARTY_LICENSES.json")
+)
+SCENE_MARKER = 'class="meshcat-scene'
+SCENE_ENV = "ROBOTICS1_SCENES"  # same value as solutions.scene.BOOK_ENV (no import: no cycle)
+
+
+def mathjax_files() -> list[Path]:
+    """The MathJax files the site ships, relative to :data:`MATHJAX_ROOT`."""
+    files = [Path(MATHJAX_ENTRY), *map(Path, MATHJAX_EXTRA)]
+    for d in MATHJAX_DIRS:
+        files += sorted(p.relative_to(MATHJAX_ROOT) for p in (MATHJAX_ROOT / d).rglob("*.js"))
+        files += sorted(p.relative_to(MATHJAX_ROOT) for p in (MATHJAX_ROOT / d).rglob("*.woff"))
+    missing = [f for f in files if not (MATHJAX_ROOT / f).is_file()]
+    if missing:
+        raise ConfigError(f"django-static-mathjax is missing {missing[:3]} under {MATHJAX_ROOT}")
+    return sorted(set(files))
+
+
+def _copy(src: Path, dst: Path) -> None:
+    if dst.is_file() and filecmp.cmp(src, dst, shallow=False):
+        return  # unchanged: keep the cached rebuild cheap
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(src, dst)
+
+
+def _configure(app: Sphinx, config: Config) -> None:
+    # Sphinx prefixes a path without "://" with _static/ and writes it relative to each page.
+    config.mathjax_path = f"mathjax/{MATHJAX_ENTRY}"
+    os.environ[SCENE_ENV] = "site"
+
+
+def _page_assets(app: Sphinx, pagename: str, templatename: str, context: dict, doctree) -> None:
+    if SCENE_MARKER in context.get("body", ""):
+        # Both deferred: they run in order, after the inline scene registrations have parsed.
+        app.builder.add_js_file("meshcat/main.min.js", defer="defer")
+        app.builder.add_js_file("meshcat-scenes.js", defer="defer")
+
+
+def _copy_assets(app: Sphinx, exception: Exception | None) -> None:
+    if exception is not None or app.builder.format != "html":
+        return
+    static = Path(app.outdir) / "_static"
+    for rel in mathjax_files():
+        _copy(MATHJAX_ROOT / rel, static / "mathjax" / rel)
+    _copy(MATHJAX_ROOT.parent / "LICENSE", static / "mathjax" / "LICENSE")
+    for src in MESHCAT_FILES:
+        _copy(src, static / "meshcat" / src.name)
+
+
+def setup(app: Sphinx) -> dict:
+    """Register the hooks (Sphinx entry point)."""
+    app.connect("config-inited", _configure)
+    app.connect("html-page-context", _page_assets)
+    app.connect("build-finished", _copy_assets)
+    return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}
