@@ -1,0 +1,208 @@
+"""The instructor's command line: ``python -m autograder [--course DIR] COMMAND``.
+
+Commands: assignments, variant, release, collect, grade, feedback, export, stress, exam,
+practice. Errors print one line naming the file and the problem, and exit with status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import assignments
+
+DEFAULT_COURSE = "./course"
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m autograder", description=__doc__.splitlines()[0])
+    p.add_argument("--course", default=DEFAULT_COURSE, type=Path,
+                   help="course directory, set up on first use (default: ./course)")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    sub.add_parser("assignments", help="the assignment names, one per line")
+
+    s = sub.add_parser("variant", help="a student's parameters and reference answers")
+    s.add_argument("assignment")
+    s.add_argument("--student", required=True)
+    s.add_argument("--json", action="store_true", help="the variant JSON")
+
+    s = sub.add_parser("release", help="per-student release notebooks")
+    s.add_argument("assignment")
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--student", nargs="+", action="extend", metavar="ID")
+    g.add_argument("--roster", type=Path, metavar="FILE",
+                   help="one student id a line (# comments; a CSV's first column)")
+
+    s = sub.add_parser("collect", help="store a submission (a notebook, or an LMS zip)")
+    s.add_argument("assignment")
+    s.add_argument("--student", help="the student (needed for a single notebook)")
+    s.add_argument("file", type=Path)
+
+    s = sub.add_parser("grade", help="autograde submissions into the gradebook")
+    s.add_argument("assignment")
+    s.add_argument("--student", nargs="+", action="extend", metavar="ID")
+    s.add_argument("--jobs", type=int, default=None, help="parallel kernels (default: cores)")
+    s.add_argument("--unsafe-no-sandbox", action="store_true",
+                   help="run students' code WITHOUT the bubblewrap sandbox (trusted code only)")
+
+    s = sub.add_parser("feedback", help="one HTML page per student")
+    s.add_argument("assignment")
+
+    s = sub.add_parser("export", help="student, assignment, score, max_score, status")
+    s.add_argument("--csv", type=Path, metavar="FILE", help="write to FILE (default: stdout)")
+
+    s = sub.add_parser("stress", help="grade the solution and the untouched release on N variants")
+    s.add_argument("assignment")
+    s.add_argument("--count", type=int, default=50)
+    s.add_argument("--full", type=int, default=2,
+                   help="of these, how many also go through nbgrader (default 2)")
+    s.add_argument("--jobs", type=int, default=None)
+    s.add_argument("--unsafe-no-sandbox", action="store_true",
+                   help="run the untouched releases without the sandbox too")
+
+    s = sub.add_parser("exam", help="a printable exam sheet on new numbers, and its key")
+    s.add_argument("--seed", required=True)
+    s.add_argument("--out", required=True, type=Path)
+
+    s = sub.add_parser("practice", help="the public practice notebooks (visible tests only)")
+    s.add_argument("--out", type=Path, default=Path("book/practice"))
+    return p
+
+
+def _roster(path: Path) -> list[str]:
+    try:
+        lines = path.read_text().splitlines()
+    except OSError as exc:
+        raise SystemExit(f"error: {path}: {exc.strerror}") from None
+    ids = []
+    for n, line in enumerate(lines, start=1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        first = line.split(",")[0].strip().strip('"')
+        if n == 1 and first.lower() in ("student", "id", "student_id", "username"):
+            continue
+        ids.append(first)
+    if not ids:
+        raise SystemExit(f"error: {path}: no student ids in the roster")
+    return ids
+
+
+def _bar(total: int, desc: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="nb", file=sys.stderr, leave=False,
+                disable=total < 2)
+
+
+def _print_variant(variant: dict, released: bool) -> None:
+    print(f"{variant['assignment']} for {variant['student']} (generator "
+          f"v{variant['generator_version']}, {'released' if released else 'not released yet'})")
+    print("parameters:")
+    for k, v in variant["params"].items():
+        print(f"  {k} = {json.dumps(v)}")
+    print("answers:")
+    for k, v in variant["answers"].items():
+        print(f"  {k} = {json.dumps(v)}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from .course import Course
+
+    if args.command == "assignments":
+        print("\n".join(assignments.names()))
+        return 0
+    if args.command == "exam":
+        from .exam import write_exam
+
+        for path in write_exam(args.seed, args.out):
+            print(path)
+        return 0
+    if args.command == "practice":
+        from .practice import write_practice
+
+        for path in write_practice(args.out):
+            print(path)
+        return 0
+
+    course = Course(args.course)
+    if args.command == "variant":
+        variant, released = course.variant(args.assignment, args.student)
+        if args.json:
+            print(json.dumps(variant, indent=1))
+        else:
+            _print_variant(variant, released)
+    elif args.command == "release":
+        students = args.student or _roster(args.roster)
+        for path in course.release(args.assignment, students):
+            print(path)
+    elif args.command == "collect":
+        from .collect import collect
+
+        for path in collect(course, args.assignment, args.file, args.student):
+            print(path)
+    elif args.command == "grade":
+        from .execution import SandboxUnavailable
+        from .grading import grade, submitted_students
+
+        students = args.student or submitted_students(course, args.assignment)
+        if not students:
+            print(f"no submissions of {args.assignment} in {course.path('submitted')}",
+                  file=sys.stderr)
+            return 0
+        with _bar(len(students), f"grade {args.assignment}") as bar:
+            try:
+                records = grade(course, args.assignment, students, jobs=args.jobs,
+                                sandbox=not args.unsafe_no_sandbox, progress=bar.update)
+            except SandboxUnavailable as exc:
+                raise SystemExit(
+                    f"error: the sandbox does not work here ({exc}); refusing to run students' "
+                    "code without it. Pass --unsafe-no-sandbox only for trusted notebooks."
+                ) from None
+        for r in records:
+            score = sum(p["points"] for p in r["parts"])
+            total = sum(p["max_points"] for p in r["parts"])
+            extra = f" ({r['message']})" if r["status"] != "graded" and r["message"] else ""
+            print(f"{r['student']}\t{score:g}/{total:g}\t{r['status']}{extra}")
+    elif args.command == "feedback":
+        from .feedback import generate
+
+        graded = course.path("autograded")
+        n = sum(1 for p in graded.glob(f"*/{args.assignment}/{args.assignment}.ipynb"))
+        with _bar(n, f"feedback {args.assignment}") as bar:
+            for path in generate(course, args.assignment, progress=bar.update):
+                print(path)
+    elif args.command == "export":
+        from .export import write_csv
+
+        text = write_csv(course, args.csv)
+        if args.csv is None:
+            print(text, end="")
+        else:
+            print(args.csv)
+    elif args.command == "stress":
+        from .stress import stress
+
+        report = stress(course, args.assignment, args.count, full=args.full, jobs=args.jobs,
+                        sandbox=not args.unsafe_no_sandbox, bar=_bar)
+        print(report.summary())
+        return 0 if report.ok else 1
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    import warnings
+
+    warnings.filterwarnings("ignore", module="nbgrader")
+    args = _parser().parse_args(argv)
+    from .course import CourseError
+
+    try:
+        return run(args)
+    except (CourseError, ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1

@@ -1,0 +1,262 @@
+"""The course directory: nbgrader's layout and config, the course seed, the variant store.
+
+Layout of ``DIR`` (nbgrader's own steps plus what this package adds)::
+
+    nbgrader_config.py          course id, so plain ``nbgrader`` commands work here too
+    gradebook.db                nbgrader's SQLite gradebook
+    autograder.json             the course seed (random, written once)
+    source/<A>/<A>.ipynb        instructor notebook, copied from exercises/ on first release
+    release/<A>/<A>.ipynb       nbgrader's release (parameters of the exam)
+    release/<A>/<student>/<A>.ipynb   that student's copy, their parameters in the locked cell
+    variants/<A>/<student>.json       that student's variant + answer key (never regenerated)
+    submitted/<student>/<A>/<A>.ipynb (+ timestamp.txt)    what ``collect`` stored
+    autograder/rebuilt/<student>/<A>/  what nbgrader autogrades (release + answer sources)
+    autograder/results/<A>/<student>.json   check results and grading status
+    autograded/, feedback/      nbgrader's steps
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import logging
+import os
+import re
+import secrets
+import shutil
+import sys
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from . import assignments, notebooks
+from .variants import GENERATOR_VERSION, make_variant
+
+COURSE_ID = "robotics1-2014"
+STUDENT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.@+-]{0,63}$")
+CONFIG_TEXT = f'''# Written by `python -m autograder`; plain nbgrader commands work here too.
+c = get_config()  # noqa: F821
+c.CourseDirectory.course_id = "{COURSE_ID}"
+c.ClearSolutions.code_stub = {{"python": "# YOUR CODE HERE\\nraise NotImplementedError()"}}
+'''
+
+
+class CourseError(RuntimeError):
+    """A problem with the course directory or a command's input (the message names it)."""
+
+
+def check_student_id(student: str) -> str:
+    """The id, or CourseError: ids become directory names, so they are restricted.
+
+    >>> check_student_id("s12345")
+    's12345'
+    """
+    if not isinstance(student, str) or not STUDENT_ID.match(student):
+        raise CourseError(
+            f"invalid student id {student!r}: use letters, digits and _ . @ + - "
+            "(at most 64, starting with a letter or digit)"
+        )
+    return student
+
+
+def _tools_on_path() -> None:
+    """nbgrader's Gradebook runs the ``alembic`` executable from PATH: make the one beside
+    this interpreter findable when the venv is not activated (``.venv/bin/python -m ...``)."""
+    bindir = str(Path(sys.executable).parent)
+    if bindir not in os.environ.get("PATH", "").split(os.pathsep):
+        os.environ["PATH"] = bindir + os.pathsep + os.environ.get("PATH", "")
+
+
+def write_json(path: Path, data: Any) -> None:
+    """Atomic JSON write (a crash leaves the old file or the new one, never half)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(data, indent=1, sort_keys=True))
+    tmp.replace(path)
+
+
+class Course:
+    """A course directory, set up on first use.
+
+    >>> import tempfile
+    >>> c = Course(Path(tempfile.mkdtemp()) / "course")
+    >>> (c.root / "nbgrader_config.py").exists(), len(c.seed) > 10
+    (True, True)
+    """
+
+    def __init__(self, root: Path | str) -> None:
+        _tools_on_path()
+        self.root = Path(root).resolve()
+        if self.root.exists() and not self.root.is_dir():
+            raise CourseError(f"{self.root} is not a directory")
+        state = self.root / "autograder.json"
+        if not state.exists():
+            self._set_up()
+        try:
+            self.state = json.loads(state.read_text())
+            self.seed = str(self.state["seed"])
+        except (OSError, ValueError, KeyError) as exc:
+            raise CourseError(f"{state}: unreadable course state ({exc})") from None
+
+    # ------------------------------------------------------------------ set-up
+    def _set_up(self) -> None:
+        if self.root.exists() and any(p.name != ".gitkeep" for p in self.root.iterdir()):
+            raise CourseError(
+                f"{self.root} exists, is not empty and is not a course (no autograder.json)"
+            )
+        self.root.mkdir(parents=True, exist_ok=True)
+        for step in ("source", "release", "submitted", "autograded", "feedback"):
+            (self.root / step).mkdir(exist_ok=True)
+        (self.root / "nbgrader_config.py").write_text(CONFIG_TEXT)
+        write_json(self.root / "autograder.json", {
+            "seed": secrets.token_hex(16),
+            "created": datetime.now(UTC).isoformat(timespec="seconds"),
+            "course_id": COURSE_ID,
+        })
+        with self.gradebook():
+            pass  # creates gradebook.db
+
+    @property
+    def db_url(self) -> str:
+        return f"sqlite:///{self.root / 'gradebook.db'}"
+
+    def gradebook(self):
+        """nbgrader's Gradebook on this course's database (a context manager)."""
+        from nbgrader.api import Gradebook
+
+        return Gradebook(self.db_url, course_id=COURSE_ID)
+
+    def nbgrader_config(self, **extra: dict[str, Any]):
+        """A traitlets Config for nbgrader's API in this directory (+ ``extra`` sections)."""
+        from traitlets.config import Config
+
+        cfg = Config()
+        cfg.CourseDirectory.root = str(self.root)
+        cfg.CourseDirectory.course_id = COURSE_ID
+        cfg.CourseDirectory.db_url = self.db_url
+        cfg.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedError()"}
+        for section, values in extra.items():
+            for key, value in values.items():
+                cfg[section][key] = value
+        return cfg
+
+    def nbgrader_api(self, **extra: dict[str, Any]):
+        """nbgrader's ``NbGraderAPI`` for this course, quiet (its log goes to the result)."""
+        from nbgrader.apps import NbGraderAPI
+        from nbgrader.coursedir import CourseDirectory
+
+        cfg = self.nbgrader_config(**extra)
+        with contextlib.redirect_stderr(io.StringIO()):
+            api = NbGraderAPI(coursedir=CourseDirectory(config=cfg), config=cfg)
+        api.log.setLevel(logging.ERROR)
+        return api
+
+    # ------------------------------------------------------------------ paths
+    def path(self, *parts: str) -> Path:
+        return self.root.joinpath(*parts)
+
+    def variant_path(self, assignment: str, student: str) -> Path:
+        return self.path("variants", assignment, f"{check_student_id(student)}.json")
+
+    def release_path(self, assignment: str, student: str | None = None) -> Path:
+        if student is None:
+            return self.path("release", assignment, f"{assignment}.ipynb")
+        return self.path("release", assignment, check_student_id(student), f"{assignment}.ipynb")
+
+    def submission_path(self, assignment: str, student: str) -> Path:
+        return self.path("submitted", check_student_id(student), assignment, f"{assignment}.ipynb")
+
+    def results_path(self, assignment: str, student: str) -> Path:
+        return self.path("autograder", "results", assignment, f"{check_student_id(student)}.json")
+
+    def feedback_path(self, assignment: str, student: str) -> Path:
+        return self.path("feedback", student, assignment, f"{assignment}.html")
+
+    # ------------------------------------------------------------------ variants
+    def stored_variant(self, assignment: str, student: str) -> dict[str, Any] | None:
+        """The released variant of ``student``, or None if never released."""
+        path = self.variant_path(assignment, student)
+        if not path.exists():
+            return None
+        try:
+            return json.loads(path.read_text())
+        except ValueError as exc:
+            raise CourseError(f"{path}: corrupt variant file ({exc})") from None
+
+    def variant(self, assignment: str, student: str) -> tuple[dict[str, Any], bool]:
+        """``(variant, released)``: the stored one, else what a release would store now."""
+        assignments.get(assignment)
+        stored = self.stored_variant(assignment, student)
+        if stored is not None:
+            return stored, True
+        return make_variant(self.seed, assignment, check_student_id(student), GENERATOR_VERSION), \
+            False
+
+    def roster(self, assignment: str) -> list[str]:
+        """Students with a released variant of ``assignment``."""
+        folder = self.path("variants", assignment)
+        return sorted(p.stem for p in folder.glob("*.json")) if folder.exists() else []
+
+    def students(self) -> list[str]:
+        """Everyone known to the course: released, submitted, or in the gradebook."""
+        known: set[str] = set()
+        for a in assignments.names():
+            known.update(self.roster(a))
+        sub = self.path("submitted")
+        if sub.exists():
+            known.update(p.name for p in sub.iterdir() if p.is_dir())
+        with self.gradebook() as gb:
+            known.update(s.id for s in gb.students)
+        return sorted(known)
+
+    # ------------------------------------------------------------------ master release
+    def ensure_master(self, assignment: str) -> Path:
+        """Copy the source into the course and run nbgrader's generate_assignment (once)."""
+        spec = assignments.get(assignment)
+        source = self.path("source", assignment, f"{assignment}.ipynb")
+        if not source.exists():
+            if not spec.source.exists():
+                raise CourseError(f"{spec.source}: the source notebook is missing")
+            source.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(spec.source, source)
+        master = self.release_path(assignment)
+        if master.exists():
+            return master
+        result = self.nbgrader_api().generate_assignment(assignment, force=True, create=True)
+        if not result["success"] or not master.exists():
+            raise CourseError(f"nbgrader generate_assignment {assignment} failed:\n"
+                              f"{result.get('error') or result.get('log')}")
+        # generate_assignment replaced release/<A>/: write the students' copies again.
+        for student in self.roster(assignment):
+            self._write_student_release(assignment, self.stored_variant(assignment, student))
+        return master
+
+    def _write_student_release(self, assignment: str, variant: dict[str, Any]) -> Path:
+        master = notebooks.read(self.release_path(assignment))
+        nb = notebooks.personalize(master, variant)
+        return notebooks.write(nb, self.release_path(assignment, variant["student"]))
+
+    def release(self, assignment: str, students: list[str]) -> list[Path]:
+        """Store each student's variant (if new) and write their release notebook."""
+        self.ensure_master(assignment)
+        written = []
+        with self.gradebook() as gb:
+            for student in students:
+                variant, released = self.variant(assignment, check_student_id(student))
+                if not released:
+                    write_json(self.variant_path(assignment, student), variant)
+                gb.update_or_create_student(student)
+                written.append(self._write_student_release(assignment, variant))
+        return written
+
+    def student_template(self, assignment: str, student: str) -> Any:
+        """The student's release notebook (recreated from the stored variant if deleted)."""
+        path = self.release_path(assignment, student)
+        if not path.exists():
+            variant = self.stored_variant(assignment, student)
+            if variant is None:
+                raise CourseError(f"{student} has no released variant of {assignment}")
+            self.ensure_master(assignment)
+            self._write_student_release(assignment, variant)
+        return notebooks.read(path)
