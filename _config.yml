@@ -34,10 +34,12 @@ parse:
   myst_enable_extensions:
     - amsmath
     - colon_fence
+    - deflist
     - dollarmath
     - substitution
 
 html:
+  favicon: book/_static/favicon.svg  # else browsers request /favicon.ico (a 404)
   use_edit_page_button: false
   use_repository_button: false
   use_issues_button: false

@@ -256,7 +256,8 @@ def new_scene(
         Camera position and the point it orbits around, in world coordinates (m).
     grid
         Edge of the square ground grid in metres (40 x 40 squares: 10 cm by default), or
-        ``None`` for no grid.
+        ``None`` for no grid. Keep the whole grid in front of the camera: software-rendered
+        WebGL (headless Chromium's SwiftShader) drops grid lines that reach behind it.
     fov
         Vertical field of view in degrees (meshcat's 75 makes a 1 m robot look distant).
 

@@ -8,6 +8,10 @@
   whose body holds a scene (a page without one does not download the bundle).
 - Notebook kernels started by the build see ``ROBOTICS1_SCENES=site``, so
   :func:`solutions.scene.show` emits the small site fragment rather than a standalone iframe.
+- jupyter-cache keys a notebook on its own cells only, so a change in ``solutions/`` would
+  leave stale outputs (and Sphinx would not even re-read the page). When the digest of the
+  watched packages (``book_watch_packages``, default ``["solutions"]``) changes, every notebook
+  is marked outdated and the execution cache is dropped.
 
 Relative ``_static/...`` URLs are written by Sphinx, so the site works over http and from
 ``file://`` alike.
@@ -23,6 +27,7 @@ Example
 from __future__ import annotations
 
 import filecmp
+import hashlib
 import os
 import shutil
 from pathlib import Path
@@ -74,6 +79,32 @@ def _configure(app: Sphinx, config: Config) -> None:
     os.environ[SCENE_ENV] = "site"
 
 
+def source_digest(root: Path, packages: list[str]) -> str:
+    """SHA-256 over the ``.py`` files of ``packages`` under ``root`` (names and contents)."""
+    h = hashlib.sha256()
+    for pkg in packages:
+        base = root / pkg
+        if not base.is_dir():
+            raise ConfigError(f"book_watch_packages: {base} is not a directory")
+        for f in sorted(base.rglob("*.py")):
+            if "tests" in f.relative_to(base).parts:
+                continue  # tests cannot change a chapter's output
+            h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()
+
+
+def _outdated(app: Sphinx, env, added, changed, removed) -> list[str]:
+    digest = source_digest(Path(app.srcdir), list(app.config.book_watch_packages))
+    previous = getattr(env, "book_solutions_digest", None)
+    env.book_solutions_digest = digest
+    if previous is None or previous == digest:
+        return []  # first build (everything is read anyway) or nothing changed
+    cache = Path(env.mystnb_config.execution_cache_path)
+    if cache.is_dir():
+        shutil.rmtree(cache)
+    return sorted(d for d in env.found_docs if d not in added)
+
+
 def _page_assets(app: Sphinx, pagename: str, templatename: str, context: dict, doctree) -> None:
     if SCENE_MARKER in context.get("body", ""):
         # Both deferred: they run in order, after the inline scene registrations have parsed.
@@ -94,7 +125,9 @@ def _copy_assets(app: Sphinx, exception: Exception | None) -> None:
 
 def setup(app: Sphinx) -> dict:
     """Register the hooks (Sphinx entry point)."""
+    app.add_config_value("book_watch_packages", ["solutions"], "env")
     app.connect("config-inited", _configure)
+    app.connect("env-get-outdated", _outdated)
     app.connect("html-page-context", _page_assets)
     app.connect("build-finished", _copy_assets)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -1,0 +1,1 @@
+"""Browser and static tests for the built site (pytest marker: browser)."""

@@ -1,0 +1,211 @@
+"""The built site in a real browser: every page clean, typeset, its scenes drawn, links whole.
+
+Run ``make book`` first; these tests fail (never skip) when ``_build/html`` is missing.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from urllib.parse import unquote, urldefrag, urlsplit
+
+import numpy as np
+import pytest
+from bs4 import BeautifulSoup
+from PIL import Image
+
+from .conftest import site_pages
+
+pytestmark = pytest.mark.browser
+
+# Parametrise over the pages found now; a sentinel keeps the tests (and their failure) when
+# there is no build, instead of an empty parameter set that pytest would skip.
+PAGES = site_pages() or ["(site not built)"]
+CHAPTER = "book/chapters/02_puma_dh.html"
+VIEWPORT = {"width": 1280, "height": 900}
+HIDDEN_MARKERS = ("BEGIN HIDDEN TESTS", "END HIDDEN TESTS", "BEGIN SOLUTION", "END SOLUTION")
+# A canvas is "drawn" when, after removing the vertical background gradient (each row's
+# median), enough pixels differ from it: a blank or background-only canvas scores ~0.
+MIN_CONTENT_FRACTION = 0.002
+MIN_RESIDUAL_VARIANCE = 2.0
+
+
+@dataclass
+class Visit:
+    url: str
+    console_errors: list[str] = field(default_factory=list)
+    failed: list[str] = field(default_factory=list)
+    requests: list[str] = field(default_factory=list)
+    text: str = ""
+    math_elements: int = 0
+    mjx: int = 0
+    canvases: list[dict] = field(default_factory=list)
+
+
+def canvas_stats(png: bytes) -> dict:
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+    grey = img.mean(axis=2)
+    residual = grey - np.median(grey, axis=1, keepdims=True)
+    return {
+        "content": float((np.abs(residual) > 12).mean()),
+        "variance": float(residual.var()),
+        "corner": img[2, 2].tolist(),
+        "size": grey.shape,
+    }
+
+
+def visit(browser, url: str, screenshot: Path | None = None) -> Visit:
+    """Open ``url``, wait for MathJax and every scene, collect what the checks need."""
+    v = Visit(url)
+    page = browser.new_page(viewport=VIEWPORT)
+    page.on("console", lambda m: m.type == "error" and v.console_errors.append(m.text))
+    page.on("pageerror", lambda e: v.console_errors.append(f"uncaught: {e}"))
+    page.on("request", lambda r: v.requests.append(r.url))
+    page.on("requestfailed", lambda r: v.failed.append(f"{r.url} ({r.failure})"))
+    page.on("response", lambda r: r.status >= 400 and v.failed.append(f"{r.url} ({r.status})"))
+    try:
+        page.goto(url, wait_until="load")
+        v.math_elements = page.locator(".math").count()
+        if page.evaluate("() => !!document.querySelector('script[src*=\"mathjax\"]')"):
+            page.wait_for_function("() => window.MathJax && MathJax.startup && "
+                                   "MathJax.startup.promise", timeout=15_000)
+            page.evaluate("() => MathJax.startup.promise")
+        v.mjx = page.locator("mjx-container").count()
+        panes = page.locator(".meshcat-pane")
+        for i in range(panes.count()):
+            pane = panes.nth(i)
+            pane.scroll_into_view_if_needed()
+            page.wait_for_function(
+                "el => el.getAttribute('data-meshcat-ready') === '1' && el.querySelector('canvas')",
+                arg=pane.element_handle(), timeout=10_000)
+            page.wait_for_timeout(300)  # a few animation frames: the first render is async
+            v.canvases.append(canvas_stats(pane.locator("canvas").screenshot()))
+        v.text = page.locator("main").first.inner_text() if page.locator("main").count() else ""
+        if screenshot is not None:
+            screenshot.parent.mkdir(parents=True, exist_ok=True)
+            page.screenshot(path=str(screenshot), full_page=True)
+    finally:
+        page.close()
+    return v
+
+
+def assert_clean(v: Visit, allowed_prefix: str) -> None:
+    assert v.failed == [], f"failed requests on {v.url}: {v.failed}"
+    assert v.console_errors == [], f"console errors on {v.url}: {v.console_errors}"
+    foreign = [u for u in v.requests if not u.startswith((allowed_prefix, "data:", "blob:"))]
+    assert foreign == [], f"{v.url} requested outside the site: {foreign}"
+    for raw in ("$$", "\\(", "\\)", "\\[", "\\]"):
+        assert raw not in v.text, f"untypeset maths {raw!r} left on {v.url}"
+    if v.math_elements:
+        assert v.mjx >= v.math_elements, (
+            f"{v.url}: {v.math_elements} maths elements but {v.mjx} mjx-container")
+    for i, c in enumerate(v.canvases):
+        assert c["content"] > MIN_CONTENT_FRACTION and c["variance"] > MIN_RESIDUAL_VARIANCE, (
+            f"meshcat canvas {i} on {v.url} looks blank: {c}")
+        # Our light background proves the scene's own commands were replayed.
+        assert min(c["corner"]) > 200, f"canvas {i} on {v.url} has meshcat's default colours"
+
+
+def scene_count(page_file: Path) -> int:
+    return page_file.read_text(encoding="utf-8").count('class="meshcat-pane"')
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_page_over_http(page, site, server, browser, screenshots):
+    shot = screenshots / (page.replace("/", "__").removesuffix(".html") + ".png")
+    v = visit(browser, server + page, screenshot=shot)
+    assert_clean(v, server)
+    assert len(v.canvases) == scene_count(site / page)
+
+
+def test_chapter_from_file_url(site, browser, screenshots):
+    """A student with the site copied to a laptop opens a chapter straight from disk."""
+    path = site / CHAPTER
+    v = visit(browser, path.as_uri(), screenshot=screenshots / "file__02_puma_dh.png")
+    assert_clean(v, site.as_uri())
+    assert len(v.canvases) == scene_count(path) >= 1
+    assert v.mjx >= 1
+
+
+def test_first_scene_is_visible_within_two_seconds(site, server, browser):
+    """From navigation start to the first scene's canvas drawn, for every chapter.
+
+    One warm-up visit first: a reader reaches a chapter from another page, with the 853 KB
+    viewer bundle already in the browser cache (the machine is also shared with other jobs).
+    """
+    chapters = [c for c in sorted((site / "book" / "chapters").glob("*.html")) if scene_count(c)]
+    assert chapters, "no chapter page with a scene in the build"
+    ready = (
+        "() => { const p = document.querySelector('.meshcat-pane');"
+        " const c = p && p.querySelector('canvas');"
+        " return !!(p && p.getAttribute('data-meshcat-ready') === '1' && c && c.width > 0"
+        " && p.getBoundingClientRect().height > 0); }"
+    )
+    page = browser.new_page(viewport=VIEWPORT)
+    times = {}
+    try:
+        page.goto(server + chapters[0].relative_to(site).as_posix(), wait_until="load")
+        for chapter in chapters:
+            url = server + chapter.relative_to(site).as_posix()
+            t0 = time.monotonic()
+            page.goto(url, wait_until="commit")
+            page.wait_for_function(ready, timeout=10_000, polling=20)
+            page.evaluate("() => new Promise(r => requestAnimationFrame(() => r()))")
+            times[chapter.name] = round(time.monotonic() - t0, 2)
+    finally:
+        page.close()
+    slow = {k: t for k, t in times.items() if t >= 2.0}
+    assert not slow, f"first scene slower than 2 s: {slow} (all: {times})"
+
+
+def _soup(path: Path) -> BeautifulSoup:
+    return BeautifulSoup(path.read_text(encoding="utf-8"), "html.parser")
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_internal_links_resolve(page, site):
+    src = site / page
+    soup = _soup(src)
+    broken = []
+    for a in soup.find_all("a", href=True):
+        href = a["href"]
+        if re.match(r"^[a-z][a-z0-9+.-]*:", href):  # http:, mailto:, javascript: ...
+            continue
+        target, frag = urldefrag(href)
+        target = unquote(urlsplit(target).path)
+        dest = (src.parent / target).resolve() if target else src
+        if dest.is_dir():
+            dest = dest / "index.html"
+        if not dest.is_file() or site.resolve() not in dest.parents:
+            broken.append(href)
+            continue
+        if frag and dest.suffix == ".html" and not _soup(dest).find(id=frag):
+            broken.append(href)
+    assert broken == [], f"{page}: broken internal links {broken}"
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_no_sources_hidden_tests_or_cdn(page, site):
+    html = (site / page).read_text(encoding="utf-8")
+    soup = BeautifulSoup(html, "html.parser")
+    assert "_sources" not in html, f"{page} links to _sources"
+    for marker in HIDDEN_MARKERS:
+        assert marker not in html, f"{page} contains {marker!r}"
+    remote = re.compile(r"^(https?:)?//|cdn", re.IGNORECASE)
+    for tag in soup.find_all(["script", "link"]):
+        url = tag.get("src") or tag.get("href") or ""
+        assert not remote.search(url), f"{page}: remote {tag.name} {url}"
+        if tag.name == "script" and tag.string:
+            assert not re.search(r"https?://|cdn\.|unpkg|jsdelivr", tag.string), (
+                f"{page}: inline script refers to a remote resource: {tag.string[:120]}")
+
+
+def test_site_has_no_sources_and_ships_the_viewer_once(site):
+    assert not (site / "_sources").exists(), "html_copy_source leaked notebook sources"
+    bundles = list(site.rglob("main.min.js"))
+    assert [b.relative_to(site).as_posix() for b in bundles] == ["_static/meshcat/main.min.js"]
+    assert (site / "_static" / "mathjax" / "tex-chtml.js").is_file()
+    assert (site / "_static" / "meshcat" / "main.min.js.LICENSE.txt").is_file()
