@@ -47,6 +47,7 @@ __all__ = [
     "dh_table_html",
     "angle_text",
     "draw_compact_frame",
+    "draw_rod",
     "look_at",
 ]
 
@@ -130,12 +131,24 @@ def _material(color: int, opacity: float) -> g.MeshLambertMaterial:
     return g.MeshLambertMaterial(color=color, opacity=opacity)
 
 
-def _rod(vis_path, p0, p1, radius: float, color: int, opacity: float = 1.0,
-         radius_top: float | None = None, segments: int = 20) -> None:
-    """A (possibly tapered, possibly see-through) cylinder from ``p0`` to ``p1``."""
+def draw_rod(vis_path, p0, p1, radius: float, color: int, opacity: float = 1.0,
+             radius_top: float | None = None, segments: int = 20) -> None:
+    """A cylinder from ``p0`` to ``p1``, tapered to ``radius_top`` and see-through if asked.
+
+    :func:`solutions.scene.draw_link` without the opacity and taper this module needs.
+
+    >>> vis = scene.new_scene()
+    >>> draw_rod(vis["r"], (0, 0, 0), (0, 0, 1), 0.1, 0xFF0000, opacity=0.5, radius_top=0.0)
+    >>> draw_rod(vis["r"], (0, 0, 0), (0, 0, 0), 0.1, 0xFF0000)
+    Traceback (most recent call last):
+    ...
+    ValueError: draw_rod needs two distinct points
+    """
     a, b = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
     d = b - a
     length = float(np.linalg.norm(d))
+    if length == 0:
+        raise ValueError("draw_rod needs two distinct points")
     y = d / length
     helper = np.array([1.0, 0, 0]) if abs(y[0]) < 0.9 else np.array([0, 0, 1.0])
     x = np.cross(y, helper)
@@ -156,7 +169,8 @@ def _translation(p) -> np.ndarray:
     return T
 
 
-def draw_compact_frame(vis_path, length: float, index: str | None = None) -> None:
+def draw_compact_frame(vis_path, length: float, index: str | None = None,
+                       label_height: float | None = None) -> None:
     """A frame in ``vis_path``'s own coordinates: three tapered arrows, x red, y green, z blue.
 
     One tapered cylinder per axis (thick at the origin, pointed at the tip) instead of shaft
@@ -172,10 +186,10 @@ def draw_compact_frame(vis_path, length: float, index: str | None = None) -> Non
     r = max(0.06 * length, 0.004)
     for name, axis, color in (("x", (1, 0, 0), scene.RED), ("y", (0, 1, 0), scene.GREEN),
                               ("z", (0, 0, 1), scene.BLUE)):
-        _rod(vis_path[name], (0, 0, 0), np.multiply(axis, length), r, color, radius_top=0.0,
+        draw_rod(vis_path[name], (0, 0, 0), np.multiply(axis, length), r, color, radius_top=0.0,
              segments=10)
     if index is not None:
-        h = max(0.16 * length, 0.028)
+        h = max(0.16 * length, 0.028) if label_height is None else label_height
         scene.draw_label(vis_path["lx"], f"x{index}", (length + 0.6 * h, 0, 0), height=h)
         scene.draw_label(vis_path["lz"], f"z{index}", (0, 0, length + 0.6 * h), height=h)
 
@@ -208,10 +222,10 @@ def _dimension(vis_path, p0, p1, offset, text: str, scale: float) -> None:
     """A dimension line between ``p0`` and ``p1`` shifted by ``offset``, with extension lines."""
     a, b, o = (np.asarray(v, dtype=float) for v in (p0, p1, offset))
     r = 0.006 * scale
-    _rod(vis_path["line"], a + o, b + o, r, DIMENSION_COLOR, segments=8)
+    draw_rod(vis_path["line"], a + o, b + o, r, DIMENSION_COLOR, segments=8)
     if np.linalg.norm(o) > 0:
-        _rod(vis_path["ext0"], a, a + 1.15 * o, r / 2, DIMENSION_COLOR, segments=6)
-        _rod(vis_path["ext1"], b, b + 1.15 * o, r / 2, DIMENSION_COLOR, segments=6)
+        draw_rod(vis_path["ext0"], a, a + 1.15 * o, r / 2, DIMENSION_COLOR, segments=6)
+        draw_rod(vis_path["ext1"], b, b + 1.15 * o, r / 2, DIMENSION_COLOR, segments=6)
     away = o / np.linalg.norm(o) if np.linalg.norm(o) > 0 else np.zeros(3)
     scene.draw_label(vis_path["label"], text, (a + b) / 2 + o + 0.09 * scale * away,
                      height=0.11 * scale)
@@ -244,35 +258,35 @@ def _draw_bodies(vis: meshcat.Visualizer, dims: Mapping[str, float], pedestal: f
     c = _LINK_COLORS
     # Link 0, in frame 0 (z0 up, origin at the shoulder): pedestal and base plate.
     base = vis[chain_path(0)]["b"]
-    _rod(base["pedestal"], (0, 0, -pedestal), (0, 0, -0.45 * s), 0.2 * s, c[0], op)
+    draw_rod(base["pedestal"], (0, 0, -pedestal), (0, 0, -0.45 * s), 0.2 * s, c[0], op)
     scene.draw_box(base["plate"], (0.75 * s, 0.75 * s, 0.04 * s),
                    _translation((0, 0, -pedestal + 0.02 * s)), color=c[0], opacity=op)
     # Link 1, in frame 1 (alpha1 = -pi/2: z0 = -y1, so "down" is +y1): trunk, shoulder housing.
     l1 = vis[chain_path(1)]["b"]
-    _rod(l1["trunk"], (0, 0.45 * s, 0), (0, 0.12 * s, 0), 0.18 * s, c[1], op)
-    _rod(l1["shoulder"], (0, 0, -0.2 * s), (0, 0, D - 0.15 * s), 0.15 * s, c[1], op)
+    draw_rod(l1["trunk"], (0, 0.45 * s, 0), (0, 0.12 * s, 0), 0.18 * s, c[1], op)
+    draw_rod(l1["shoulder"], (0, 0, -0.2 * s), (0, 0, D - 0.15 * s), 0.15 * s, c[1], op)
     # Link 2, in frame 2 (origin on the elbow axis; O1 at (-A, 0, -D)): the upper arm.
     l2 = vis[chain_path(2)]["b"]
     scene.draw_box(l2["arm"], (A, 0.2 * s, 0.1 * s), _translation((-A / 2, 0, -0.1 * s)),
                    color=c[2], opacity=op)
-    _rod(l2["hub1"], (-A, 0, -0.15 * s), (-A, 0, -0.05 * s), 0.13 * s, c[2], op)
-    _rod(l2["hub2"], (0, 0, -0.15 * s), (0, 0, -0.05 * s), 0.1 * s, c[2], op)
+    draw_rod(l2["hub1"], (-A, 0, -0.15 * s), (-A, 0, -0.05 * s), 0.13 * s, c[2], op)
+    draw_rod(l2["hub2"], (0, 0, -0.15 * s), (0, 0, -0.05 * s), 0.1 * s, c[2], op)
     # Link 3, in frame 3 (alpha3 = -pi/2: the elbow axis z2 = -y3 through (-E, 0, 0)).
     l3 = vis[chain_path(3)]["b"]
     e = dims["E"]
-    _rod(l3["elbow"], (-e, 0.05 * s, 0), (-e, -0.06 * s, 0), 0.09 * s, c[3], op)
-    _rod(l3["forearm"], (0, 0, -0.12 * s), (0, 0, B - 0.09 * s), 0.07 * s, c[3], op,
+    draw_rod(l3["elbow"], (-e, 0.05 * s, 0), (-e, -0.06 * s, 0), 0.09 * s, c[3], op)
+    draw_rod(l3["forearm"], (0, 0, -0.12 * s), (0, 0, B - 0.09 * s), 0.07 * s, c[3], op,
          radius_top=0.05 * s)
     # Link 4, in frame 4 (at the wrist centre; alpha4 = -pi/2: z3 = -y4): wrist housing.
     l4 = vis[chain_path(4)]["b"]
-    _rod(l4["roll"], (0, 0.09 * s, 0), (0, 0.04 * s, 0), 0.05 * s, c[4], op)
-    _rod(l4["fork"], (0, 0, -0.055 * s), (0, 0, 0.055 * s), 0.04 * s, c[4], op)
+    draw_rod(l4["roll"], (0, 0.09 * s, 0), (0, 0.04 * s, 0), 0.05 * s, c[4], op)
+    draw_rod(l4["fork"], (0, 0, -0.055 * s), (0, 0, 0.055 * s), 0.04 * s, c[4], op)
     # Link 5, in frame 5 (alpha5 = pi/2: z4 = y5): the wrist ball and the flange stub on z5.
     l5 = vis[chain_path(5)]["b"]
-    _rod(l5["stub"], (0, 0, 0), (0, 0, 0.45 * C), 0.03 * s, c[5], op)
+    draw_rod(l5["stub"], (0, 0, 0), (0, 0, 0.45 * C), 0.03 * s, c[5], op)
     # Link 6, in frame 6 (midway between the jaws; O5 at (0, 0, -C)): flange, palm, two jaws.
     l6 = vis[chain_path(6)]["b"]
-    _rod(l6["flange"], (0, 0, -0.55 * C), (0, 0, -0.45 * C), 0.045 * s, c[6], op)
+    draw_rod(l6["flange"], (0, 0, -0.55 * C), (0, 0, -0.45 * C), 0.045 * s, c[6], op)
     scene.draw_box(l6["palm"], (0.03 * s, 0.14 * s, 0.1 * C), _translation((0, 0, -0.4 * C)),
                    color=c[6], opacity=op)
     for side, y in (("jaw+", 0.055 * s), ("jaw-", -0.055 * s)):

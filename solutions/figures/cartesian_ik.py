@@ -1,0 +1,409 @@
+"""Exercise 4: the 3P-3R Cartesian robot with its IK solutions, its wrist singularity, plots.
+
+The robot is drawn as a column-and-boom gantry that follows the exam's DH table
+(:func:`solutions.cartesian_ik.cartesian_3p3r_table`): joint 1 lifts a horizontal beam along
+``z0`` (vertical), joint 2 moves a carriage along the beam (``y0``), joint 3 slides a ram
+through the carriage along ``x0``; the ram's tip is the wrist centre ``W = (q3, q2, q1)``, where
+joints 4, 5, 6 form a spherical wrist and the tool centre point lies ``d_tcp`` further along the
+approach axis. The chain of meshcat nodes is the one of :mod:`solutions.figures.puma_dh`
+(joint node carrying the motion, link node the constant part of ``A_i``), so an animation moves
+one node per joint.
+
+The wrist links are deliberately lopsided (a bracket on one side of joint 5, a fin on link 5):
+the two IK solutions differ by half turns of joints 4 and 6, which a symmetric drawing would
+hide.
+
+Example
+-------
+>>> from solutions import cartesian_ik as ck
+>>> from solutions.scene import scene_bytes
+>>> sols = ck.cartesian_3p3r_ik(ck.EXAM_P_D, ck.EXAM_R_D, ck.EXAM_D_TCP)
+>>> vis = cartesian_scene([s.q for s in sols], ck.EXAM_D_TCP, target=(ck.EXAM_P_D, ck.EXAM_R_D))
+>>> scene_bytes(vis) < 60_000
+True
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import matplotlib
+import meshcat
+import numpy as np
+from matplotlib.figure import Figure
+
+from solutions import cartesian_ik as ck
+from solutions import dh, scene
+from solutions.figures.puma_dh import (
+    chain_path,
+    draw_compact_frame,
+    draw_rod,
+    joint_motion,
+    joint_path,
+    look_at,
+    place_chain,
+)
+from solutions.transforms import check_rotation, homogeneous, rot_z, wrap_angle
+
+__all__ = [
+    "R03",
+    "stretched_wrist_orientation",
+    "cartesian_scene",
+    "wrist_family_scene",
+    "follow_path",
+    "wrist_jacobian_det",
+    "singularity_path_figure",
+]
+
+#: The constant orientation of frame 3 (the prismatic joints do not rotate).
+R03 = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+_ROOT = "c"
+_GANTRY_COLOR = 0x8A939B
+_WRIST_COLORS = (0xE67E22, 0x27AE60, 0x34495E)  # links 4, 5, 6
+_GHOST_OPACITY = 0.3
+
+
+def _translation(p) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = p
+    return T
+
+
+def stretched_wrist_orientation(phi: float) -> np.ndarray:
+    """An orientation at the wrist singularity ``q5 = 0``: ``R03 Rz(phi)``, so ``a = x0``.
+
+    With ``q5 = 0`` the wrist's rotation is ``R36 = Rz(q4) Rx(-pi/2) Rx(pi/2) Rz(q6) =
+    Rz(q4 + q6)``: only the sum ``q4 + q6 = phi`` is fixed by the orientation.
+
+    >>> R = stretched_wrist_orientation(0.5)
+    >>> sol, = ck.cartesian_3p3r_ik((1.0, 0.0, 0.0), R, 0.1)
+    >>> sol.family, round(sol.family_value, 6)
+    ('q4+q6', 0.5)
+    """
+    return R03 @ rot_z(float(phi))[:3, :3]
+
+
+# ---------------------------------------------------------------------------- 3D scenes
+
+
+def _check_q(q: Sequence[float], name: str = "q") -> np.ndarray:
+    v = np.asarray(q, dtype=float).reshape(-1)
+    if v.shape != (6,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must hold 6 finite joint values, got {q!r}")
+    return v
+
+
+def _draw_gantry(vis: meshcat.Visualizer, q: np.ndarray, table: dh.DHTable) -> None:
+    """Column (link 0), lifted beam (link 1), carriage (link 2), ram (link 3), at ``q``.
+
+    Drawn in world coordinates at ``q`` and stored in each link's frame, so the parts ride
+    along when a prismatic joint moves.
+    """
+    q1, q2, q3 = q[:3]
+    frames = dh.link_frames(table, q)
+    top = max(q1 + 0.7, 2.0)
+    reach_y = max(q2, 1.0) + 0.6
+    ram = max(q3, 1.0) + 0.8
+    parts = {  # link: [(name, size, centre in world)]
+        0: [("column", (0.22, 0.22, top), (0.0, -0.55, top / 2)),
+            ("foot", (0.7, 0.7, 0.04), (0.0, -0.55, 0.02))],
+        1: [("sleeve", (0.32, 0.32, 0.34), (0.0, -0.55, q1 + 0.3)),
+            ("beam", (0.16, reach_y + 0.55, 0.14), (0.0, (reach_y - 0.55) / 2, q1 + 0.3))],
+        2: [("carriage", (0.26, 0.26, 0.42), (0.0, q2, q1 + 0.15))],
+        3: [("ram", (ram - 0.06, 0.12, 0.12), (q3 - 0.06 - (ram - 0.06) / 2, q2, q1))],
+    }
+    for link, boxes in parts.items():
+        inv = np.linalg.inv(frames[link])
+        for name, size, centre in boxes:
+            scene.draw_box(vis[chain_path(link, _ROOT)]["b"][name], size,
+                           inv @ _translation(centre), color=_GANTRY_COLOR, opacity=0.85)
+
+
+def _draw_wrist(vis: meshcat.Visualizer, d: float, root: str, opacity: float) -> None:
+    """Links 4, 5, 6 in their own frames (sizes follow ``d = d_tcp``).
+
+    Frame facts (classical DH): in frame 4, ``z3 = -y4`` (alpha4 = -pi/2); in frame 5,
+    ``z4 = y5`` (alpha5 = pi/2); in frame 6, ``O5 = (0, 0, -d)``.
+    """
+    c4, c5, c6 = _WRIST_COLORS
+    u = d / 0.15  # the exam's tool distance sets the scale
+    l4 = vis[chain_path(4, root)]["b"]
+    draw_rod(l4["roll"], (0, 0.11 * u, 0), (0, 0.065 * u, 0), 0.06 * u, c4, opacity)
+    # One-sided bracket from the roll disc to the joint-5 bearing at z4 = +0.05 u.
+    scene.draw_box(l4["arm"], (0.04 * u, 0.05 * u, 0.014 * u),
+                   _translation((0, 0.045 * u, 0.05 * u)), color=c4, opacity=opacity)
+    draw_rod(l4["bearing"], (0, 0, 0.057 * u), (0, 0, 0.043 * u), 0.026 * u, c4, opacity)
+    l5 = vis[chain_path(5, root)]["b"]
+    draw_rod(l5["hub"], (0, -0.043 * u, 0), (0, 0.043 * u, 0), 0.024 * u, c5, opacity)
+    draw_rod(l5["stub"], (0, 0, 0), (0, 0, 0.065 * u), 0.02 * u, c5, opacity)
+    scene.draw_box(l5["fin"], (0.03 * u, 0.006 * u, 0.04 * u),
+                   _translation((0.03 * u, 0, 0.03 * u)), color=c5, opacity=opacity)
+    l6 = vis[chain_path(6, root)]["b"]
+    draw_rod(l6["flange"], (0, 0, -d + 0.065 * u), (0, 0, -d + 0.08 * u), 0.035 * u, c6,
+             opacity)
+    scene.draw_box(l6["palm"], (0.025 * u, 0.085 * u, 0.02 * u),
+                   _translation((0, 0, -0.06 * u)), color=c6, opacity=opacity)
+    for side, y in (("jaw+", 0.034 * u), ("jaw-", -0.034 * u)):
+        scene.draw_box(l6[side], (0.02 * u, 0.01 * u, 0.06 * u),
+                       _translation((0, y, -0.02 * u)), color=c6, opacity=opacity)
+
+
+def _robot(vis: meshcat.Visualizer, q: np.ndarray, d_tcp: float, root: str,
+           opacity: float, frames: Sequence[int]) -> None:
+    table = ck.cartesian_3p3r_table(d_tcp)
+    place_chain(vis, table, q, root)
+    _draw_wrist(vis, d_tcp, root, opacity)
+    if frames:
+        u = d_tcp / 0.15
+        for i, length in enumerate((0.45, 0.4, 0.4, 0.13, 0.1, 0.08, 0.065)):
+            if i not in frames:
+                continue
+            L, h = (length, 0.07) if i < 3 else (length * u, 0.014 * u)
+            draw_compact_frame(vis[chain_path(i, root)]["F"], L, index=str(i), label_height=h)
+
+
+def cartesian_scene(
+    solutions: Sequence[Sequence[float]],
+    d_tcp: float = ck.EXAM_D_TCP,
+    target: tuple[Sequence[float], Sequence[Sequence[float]]] | None = None,
+    frames: Sequence[int] = (0, 1, 2, 3, 6),
+    view: str = "wrist",
+) -> meshcat.Visualizer:
+    """The 3P-3R robot at its first IK solution, the other solutions' wrists ghosted.
+
+    Parameters
+    ----------
+    solutions
+        One or more joint vectors ``(q1, q2, q3, q4, q5, q6)`` (m, m, m, rad, rad, rad) that
+        share ``q1..q3`` (the wrist centre); the first is drawn solid with its frames 0..6,
+        the others' wrists (links 4..6) see-through.
+    d_tcp
+        Distance from the wrist centre to the TCP along the approach axis (m).
+    target
+        ``(p, R)``: the desired TCP position (m) and orientation, drawn as a larger frame.
+    frames
+        Which of the frames 0..6 of the first solution to draw (3, 4 and 5 share the wrist
+        centre, so by default only 3 is drawn there).
+    view
+        ``"wrist"`` (close-up on the wrist) or ``"overview"`` (the whole gantry).
+
+    Example
+    -------
+    >>> import umsgpack
+    >>> q = [1.0, 0.5, 1.5, 0.0, 1.0, 0.0]
+    >>> vis = cartesian_scene([q, [1.0, 0.5, 1.5, np.pi, -1.0, np.pi]], 0.15, view="overview")
+    >>> paths = {c["path"] for c in map(umsgpack.unpackb, vis.window.commands())}
+    >>> "/meshcat/c/1/f/b/beam" in paths, "/meshcat/g1/1/f/2/f/3/f/4/f/b/arm" in paths
+    (True, True)
+    >>> cartesian_scene([q, [2.0, 0.5, 1.5, 0, 1, 0]], 0.15)
+    Traceback (most recent call last):
+    ...
+    ValueError: solution 2 has another wrist centre (q1..q3) than solution 1
+    """
+    qs = [_check_q(q, f"solution {i}") for i, q in enumerate(solutions, start=1)]
+    if not qs:
+        raise ValueError("cartesian_scene needs at least one joint vector")
+    for i, q in enumerate(qs[1:], start=2):
+        if not np.allclose(q[:3], qs[0][:3], atol=1e-9):
+            raise ValueError(f"solution {i} has another wrist centre (q1..q3) than solution 1")
+    if view not in ("wrist", "overview"):
+        raise ValueError(f"view must be 'wrist' or 'overview', got {view!r}")
+    d_tcp = float(d_tcp)
+    table = ck.cartesian_3p3r_table(d_tcp)
+    w = dh.link_frames(table, qs[0])[3][:3, 3]
+    vis = scene.new_scene(grid=12.0)
+    if view == "wrist":
+        s = d_tcp / 0.15
+        look_at(vis, w + s * np.array([0.3, -0.72, 0.22]), w + s * np.array([-0.05, 0, -0.07]))
+    else:
+        look_at(vis, (w[0] + 3.0, w[1] - 6.0, w[2] + 3.5), (w[0] / 2, w[1] / 2, w[2] / 2))
+    _robot(vis, qs[0], d_tcp, _ROOT, 1.0, frames)
+    _draw_gantry(vis, qs[0], table)
+    for k, q in enumerate(qs[1:], start=1):
+        root = f"g{k}"
+        place_chain(vis, table, q, root)
+        _draw_wrist(vis, d_tcp, root, _GHOST_OPACITY)
+    if target is not None:
+        p, R = target
+        T = homogeneous(check_rotation(R), p)
+        L = 0.22 * d_tcp / 0.15
+        scene.draw_frame(vis["target"], T, L)
+        # Small label beyond the tips' corner, in the target frame's coordinates.
+        scene.draw_label(vis["target"]["label"], "target", (0.3 * L, 0.3 * L, -0.25 * L),
+                         height=0.012 * d_tcp / 0.15)
+    return vis
+
+
+def wrist_family_scene(
+    p: Sequence[float],
+    R: Sequence[Sequence[float]],
+    d_tcp: float = ck.EXAM_D_TCP,
+    seconds: float = 8.0,
+    frames: Sequence[int] = (3, 6),
+) -> meshcat.Visualizer:
+    """At a wrist singularity: an animation through the family of IK solutions of ``(p, R)``.
+
+    Joint 4 makes a full turn while joint 6 turns back (``q5 = 0``) or along (``q5 = pi``) so
+    that ``q4 + q6`` (or ``q4 - q6``) keeps the value the pose fixes: the wrist's links turn,
+    the tool does not. Keyframes every 45 deg of pure joint-node rotation, interpolated
+    exactly by the viewer.
+
+    Example
+    -------
+    >>> import umsgpack
+    >>> vis = wrist_family_scene((1.0, 0.5, 1.0), stretched_wrist_orientation(0.3), 0.15)
+    >>> anim = umsgpack.unpackb(vis.window.commands()[-1])["animations"]
+    >>> sorted(a["path"] for a in anim)
+    ['/meshcat/c/1/f/2/f/3/f/4', '/meshcat/c/1/f/2/f/3/f/4/f/5/f/6']
+    >>> wrist_family_scene((1.0, 0.5, 1.0), ck.EXAM_R_D, 0.15)
+    Traceback (most recent call last):
+    ...
+    ValueError: the pose is not at a wrist singularity (|s5| = 0.707): no family to animate
+    """
+    sols = ck.cartesian_3p3r_ik(p, R, d_tcp)
+    if not sols[0].singular:
+        raise ValueError(
+            f"the pose is not at a wrist singularity (|s5| = "
+            f"{ck.wrist_singularity_measure(R):.3g}): no family to animate"
+        )
+    if not (isinstance(seconds, int | float) and seconds > 0):
+        raise ValueError(f"seconds must be positive, got {seconds!r}")
+    family = sols[0]
+    vis = cartesian_scene([family.q], d_tcp, target=(p, R), frames=frames)
+    table = ck.cartesian_3p3r_table(d_tcp)
+    steps = 8
+    timeline = []
+    for k in range(steps + 1):
+        member = family.member(2 * math.pi * k / steps)
+        timeline.append({joint_path(i, _ROOT): joint_motion(table[i - 1], member[i - 1])
+                         for i in (4, 6)})
+    scene.animate(vis, timeline, fps=steps / seconds)
+    return vis
+
+
+# ---------------------------------------------------------------------------- singularity plot
+
+
+def wrist_jacobian_det(q: Sequence[float], d_tcp: float = ck.EXAM_D_TCP) -> float:
+    """``det [z3 z4 z5]``: the wrist's angular-velocity Jacobian, from the DH frames.
+
+    The spherical wrist turns the tool with ``omega = z3 dq4 + z4 dq5 + z5 dq6``; its
+    determinant vanishes exactly when ``z3 = +-z5``, i.e. ``sin q5 = 0``.
+
+    >>> round(wrist_jacobian_det([0, 0, 0, 0.3, 0.5, -1.0]), 6) == round(-math.sin(0.5), 6)
+    True
+    """
+    F = dh.link_frames(ck.cartesian_3p3r_table(d_tcp), _check_q(q))
+    return float(np.linalg.det(np.column_stack([F[3][:3, 2], F[4][:3, 2], F[5][:3, 2]])))
+
+
+def _rot(axis: Sequence[float], angle: float) -> np.ndarray:
+    k = np.asarray(axis, dtype=float)
+    k = k / np.linalg.norm(k)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
+
+
+def follow_path(
+    rotations: Sequence[np.ndarray], p: Sequence[float], d_tcp: float = ck.EXAM_D_TCP
+) -> np.ndarray:
+    """Joint vectors along a path of orientations, staying on one continuous IK branch.
+
+    At each step the IK solution closest (angles modulo 2*pi) to the previous joint vector is
+    taken; at a singular pose, the family member with the previous ``q4``. The first step
+    takes the ``s5 > 0`` solution.
+
+    >>> Rs = [stretched_wrist_orientation(0.2) @ _rot((0, 1, 0), t) for t in (0.1, 0.2)]
+    >>> follow_path(Rs, (1, 0, 0), 0.1)[:, 4].round(3)
+    array([0.1, 0.2])
+    """
+    path = []
+    previous = None
+    for k, R in enumerate(rotations):
+        sols = ck.cartesian_3p3r_ik(p, R, d_tcp)
+        if sols[0].singular:
+            q = sols[0].member(0.0 if previous is None else previous[3])
+        elif previous is None:
+            q = sols[0].q
+        else:
+            q = min((s.q for s in sols),
+                    key=lambda c: float(np.sum(np.abs(wrap_angle(c[3:] - previous[3:])))))
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"no IK solution at step {k}")
+        path.append(q)
+        previous = q
+    return np.array(path)
+
+
+def singularity_path_figure(
+    misses: Sequence[float] = (0.3, 0.1, 0.03),
+    half_width: float = 0.6,
+    samples: int = 481,
+    p: Sequence[float] = ck.EXAM_P_D,
+    d_tcp: float = ck.EXAM_D_TCP,
+) -> Figure:
+    """|s5|, q4 and the needed joint-4 speed along orientation paths that pass the singularity.
+
+    Each path turns the tool at unit angular speed about the world axis ``y0``, starting from
+    orientations ``Rz0(delta) R03 Rz(0.4)`` whose approach axis is ``delta`` away from ``x0``
+    (the stretched wrist): the closest approach to the singularity is ``|s5| = sin(delta)``.
+    Along each path the continuous IK branch (:func:`follow_path`) is followed; the needed
+    speed ``|dq4/dt|`` peaks at about ``1/delta``.
+
+    Parameters
+    ----------
+    misses
+        The angles ``delta`` (rad) between the approach axis and the singular direction, > 0.
+    half_width
+        The path runs over ``t`` in ``[-half_width, half_width]`` rad.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels sharing the path angle axis.
+
+    Example
+    -------
+    >>> fig = singularity_path_figure(samples=41)
+    >>> [ax.get_ylabel() for ax in fig.axes]
+    ['|s5| = |sin q5|', 'q4 (rad)', '|dq4/dt| (rad/s)']
+    >>> singularity_path_figure(misses=(0.0,))
+    Traceback (most recent call last):
+    ...
+    ValueError: misses must be angles in (0, pi/2) rad, got (0.0,)
+    """
+    deltas = np.asarray(misses, dtype=float).reshape(-1)
+    if deltas.size == 0 or not np.all((deltas > 0) & (deltas < math.pi / 2)):
+        raise ValueError(f"misses must be angles in (0, pi/2) rad, got {misses!r}")
+    if not (half_width > 0 and samples >= 5):
+        raise ValueError("half_width must be > 0 and samples >= 5")
+    t = np.linspace(-half_width, half_width, int(samples))
+    fig = Figure(figsize=(7.2, 7.0), layout="constrained")
+    ax_s5, ax_q4, ax_v = fig.subplots(3, 1, sharex=True)
+    colors = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.8, deltas.size))
+    base = stretched_wrist_orientation(0.4)
+    for delta, color in zip(deltas, colors, strict=True):
+        start = _rot((0, 0, 1), delta) @ base
+        Rs = [_rot((0, 1, 0), ti) @ start for ti in t]
+        qs = follow_path(Rs, p, d_tcp)
+        s5 = [ck.wrist_singularity_measure(R) for R in Rs]
+        det = [abs(wrist_jacobian_det(q, d_tcp)) for q in qs[::20]]
+        label = f"δ = {delta:g} rad"
+        ax_s5.plot(t, s5, color=color, label=label)
+        ax_s5.plot(t[::20], det, "o", color=color, ms=3.5, mfc="none")
+        q4 = np.unwrap(qs[:, 3])
+        ax_q4.plot(t, q4, color=color, label=label)
+        ax_v.semilogy(t, np.abs(np.gradient(q4, t)) + 1e-6, color=color, label=label)
+    ax_s5.set_ylabel("|s5| = |sin q5|")
+    ax_s5.set_title("Turning the tool about y0 at 1 rad/s, past the stretched wrist (q5 = 0)")
+    ax_s5.plot([], [], "o", color="k", ms=3.5, mfc="none", label="|det[z3 z4 z5]| (frames)")
+    ax_s5.legend(fontsize=8, loc="upper center", ncol=2)
+    ax_s5.set_ylim(top=1.25 * max(ax_s5.get_ylim()[1], 0.1))
+    ax_s5.set_ylim(bottom=0)
+    ax_q4.set_ylabel("q4 (rad)")
+    ax_v.set_ylabel("|dq4/dt| (rad/s)")
+    ax_v.set_xlabel("path angle t (rad), i.e. time (s) at 1 rad/s")
+    for ax in (ax_s5, ax_q4, ax_v):
+        ax.grid(True, alpha=0.3)
+    return fig

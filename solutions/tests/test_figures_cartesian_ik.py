@@ -1,0 +1,121 @@
+"""Tests for the 3P-3R robot scenes and the wrist-singularity plot of chapter 4."""
+
+import math
+
+import numpy as np
+import pytest
+import umsgpack
+from matplotlib.figure import Figure
+
+from solutions import cartesian_ik as ck
+from solutions import dh
+from solutions.figures import cartesian_ik as cf
+from solutions.figures.puma_dh import chain_path, joint_path
+from solutions.scene import scene_bytes
+
+SOLS = ck.cartesian_3p3r_ik(ck.EXAM_P_D, ck.EXAM_R_D, ck.EXAM_D_TCP)
+
+
+def commands(vis):
+    return [umsgpack.unpackb(b) for b in vis.window.commands()]
+
+
+def transforms(vis):
+    return {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
+            for c in commands(vis) if c["type"] == "set_transform"}
+
+
+def composed(mats, path):
+    T = np.eye(4)
+    parts = path.split("/")
+    for k in range(1, len(parts) + 1):
+        T = T @ mats.get("/meshcat/" + "/".join(parts[:k]), np.eye(4))
+    return T
+
+
+def test_both_wrists_reach_the_drawn_target_frame():
+    vis = cf.cartesian_scene([s.q for s in SOLS], ck.EXAM_D_TCP, target=(ck.EXAM_P_D, ck.EXAM_R_D))
+    mats = transforms(vis)
+    target = mats["/meshcat/target"]
+    np.testing.assert_allclose(target[:3, 3], ck.EXAM_P_D, atol=1e-4)
+    table = ck.cartesian_3p3r_table(ck.EXAM_D_TCP)
+    for root, sol in (("c", SOLS[0]), ("g1", SOLS[1])):
+        for i, F in enumerate(dh.link_frames(table, sol.q)):
+            np.testing.assert_allclose(composed(mats, chain_path(i, root)), F, atol=2e-3)
+        np.testing.assert_allclose(composed(mats, chain_path(6, root)), target, atol=2e-3)
+    # The two wrists really differ where the drawing shows it: link 4 is turned by pi.
+    f4 = [composed(mats, chain_path(4, r)) for r in ("c", "g1")]
+    assert np.allclose(f4[0][:3, 2], -f4[1][:3, 2], atol=1e-3)
+
+
+def test_ghost_is_see_through_and_scenes_fit_the_budget():
+    vis = cf.cartesian_scene([s.q for s in SOLS], ck.EXAM_D_TCP, target=(ck.EXAM_P_D, ck.EXAM_R_D))
+    ghost = [c for c in commands(vis) if c["type"] == "set_object" and c["path"].startswith(
+        "/meshcat/g1")]
+    assert ghost and all(c["object"]["materials"][0]["opacity"] < 0.5 for c in ghost)
+    assert scene_bytes(vis) < 60_000
+    assert scene_bytes(cf.wrist_family_scene(ck.EXAM_P_D, cf.stretched_wrist_orientation(1.0))) \
+        < 60_000
+
+
+@pytest.mark.parametrize("phi", [0.0, 0.7, -2.5])
+def test_family_animation_keeps_the_tool_still(phi):
+    R = cf.stretched_wrist_orientation(phi)
+    vis = cf.wrist_family_scene(ck.EXAM_P_D, R, ck.EXAM_D_TCP)
+    anim = {a["path"]: a["clip"] for a in commands(vis)[-1]["animations"]}
+    angles = {}
+    for i in (4, 6):
+        quat = next(t for t in anim[f"/meshcat/{joint_path(i, 'c')}"]["tracks"]
+                    if t["name"] == ".quaternion")
+        angles[i] = [2 * math.atan2(k["value"][2], k["value"][3]) for k in quat["keys"]]
+    q4, q6 = np.array(angles[4]), np.array(angles[6])
+    assert np.ptp(np.unwrap(q4)) > 1.5 * math.pi  # the wrist really turns
+    # q5 = 0: only q4 + q6 matters, and it stays at the value the pose fixes.
+    # Keyframes carry 4-decimal quaternions: 1e-3 is the honest tolerance.
+    assert np.allclose(np.cos(q4 + q6 - phi), 1.0, atol=1e-6)
+    wrist_centre = ck.cartesian_3p3r_ik(ck.EXAM_P_D, R, ck.EXAM_D_TCP)[0].q[:3]
+    for a4, a6 in zip(q4, q6, strict=True):
+        q = np.r_[wrist_centre, a4, 0.0, a6]
+        T = ck.forward_kinematics(q, ck.EXAM_D_TCP)
+        np.testing.assert_allclose(T[:3, :3], R, atol=1e-3)
+        np.testing.assert_allclose(T[:3, 3], ck.EXAM_P_D, atol=1e-3)
+
+
+def test_family_scene_rejects_a_regular_pose_and_scene_bad_input():
+    with pytest.raises(ValueError, match="not at a wrist singularity"):
+        cf.wrist_family_scene(ck.EXAM_P_D, ck.EXAM_R_D)
+    with pytest.raises(ValueError, match="6 finite joint values"):
+        cf.cartesian_scene([[0.0, 1.0]])
+    with pytest.raises(ValueError, match="view must be"):
+        cf.cartesian_scene([SOLS[0].q], view="top")
+
+
+def test_wrist_determinant_is_minus_sin_q5():
+    rng = np.random.default_rng(3)
+    for q in rng.uniform(-3, 3, (20, 6)):
+        assert cf.wrist_jacobian_det(q) == pytest.approx(-math.sin(q[4]), abs=1e-12)
+
+
+def test_followed_branch_is_continuous_and_solves_the_path():
+    base = cf.stretched_wrist_orientation(0.4)
+    t = np.linspace(-0.5, 0.5, 101)
+    Rz = np.array([[math.cos(0.05), -math.sin(0.05), 0], [math.sin(0.05), math.cos(0.05), 0],
+                   [0, 0, 1]])
+    Rs = [np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
+          @ Rz @ base for a in t]
+    qs = cf.follow_path(Rs, ck.EXAM_P_D)
+    steps = np.abs(np.diff(np.unwrap(qs[:, 3:], axis=0), axis=0))
+    assert steps.max() < 0.5  # no branch jump, even with the fast swing of q4
+    assert np.ptp(np.unwrap(qs[:, 3])) > 2.5  # q4 swings by nearly pi near the singularity
+    for q, R in zip(qs, Rs, strict=True):
+        np.testing.assert_allclose(ck.forward_kinematics(q, ck.EXAM_D_TCP)[:3, :3], R, atol=1e-9)
+
+
+def test_singularity_figure_has_labelled_axes_and_one_curve_per_miss():
+    fig = cf.singularity_path_figure(misses=(0.2, 0.05), samples=61)
+    assert isinstance(fig, Figure)
+    top, mid, bottom = fig.axes
+    assert bottom.get_xlabel().startswith("path angle t (rad)")
+    assert len(mid.get_lines()) == 2
+    peak = [np.max(line.get_ydata()) for line in bottom.get_lines()]
+    assert peak[1] > 3 * peak[0]  # closer to the singularity: faster joint 4
