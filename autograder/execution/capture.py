@@ -8,14 +8,16 @@ Examples
 >>> buf.text()
 'hello worl\\n[... 11 more bytes of output dropped]'
 >>> student_traceback(["\\x1b[31m---------\\x1b[0m", "File /venv/numpy/x.py:3, in f()",
-...                    "Cell In[2], line 1\\n----> 1 1/0", "ZeroDivisionError: division by zero"])
-'Cell In[2], line 1\\n----> 1 1/0\\nZeroDivisionError: division by zero'
+...                    "Cell In[2], line 1\\n----> 1 1/0", "ZeroDivisionError: division by zero"],
+...                   {2: 5})
+'cell 5, line 1\\n----> 1 1/0\\nZeroDivisionError: division by zero'
 """
 
 from __future__ import annotations
 
 import re
 
+_CELL = re.compile(r"Cell In\[(\d+)\]")
 _ANSI = re.compile(r"\x1b\[[0-9;?]*[ -/]*[@-~]")
 
 
@@ -54,11 +56,14 @@ def strip_ansi(text: str) -> str:
     return _ANSI.sub("", text)
 
 
-def student_traceback(frames: object, cap: int = 20_000) -> str:
+def student_traceback(
+    frames: object, cell_names: dict[int, int] | None = None, cap: int = 20_000
+) -> str:
     """The frames of an IPython traceback that lie in notebook cells, plus the error line.
 
     Library frames (``File /path...``) and the banner are left out: they say nothing to the
-    student and name paths of the grading machine.
+    student and name paths of the grading machine. ``cell_names`` maps IPython's execution
+    counts to cell indices, so ``Cell In[7]`` reads as the ``cell 9`` of the messages.
     """
     if not isinstance(frames, list):
         return ""
@@ -66,6 +71,13 @@ def student_traceback(frames: object, cap: int = 20_000) -> str:
     kept = [f.strip("\n") for f in lines if f.lstrip().startswith("Cell In[")]
     if lines:
         kept.append(lines[-1].strip("\n"))
+    names = cell_names or {}
+
+    def rename(m: re.Match[str]) -> str:
+        n = int(m.group(1))
+        return f"cell {names[n]}" if n in names else m.group(0)
+
+    kept = [_CELL.sub(rename, f) for f in kept]
     buf = CappedText(cap)
     buf.add("\n".join(kept))
     return buf.text()

@@ -54,7 +54,7 @@ class Kernel:
         self.ctx: zmq.Context[Any] | None = None
         self._dir = tempfile.mkdtemp(prefix="agx-")  # 0700: other host users see nothing
         self.ipc_dir = os.path.join(self._dir, "k")
-        self.home = self.ipc_dir if sandbox else os.path.join(self._dir, "home")
+        self.home = os.path.join(self._dir, "home")  # unsandboxed only; inside it is /tmp/work
         self.log_path = os.path.join(self._dir, "kernel.log")
         self.session = Session(key=secrets.token_hex(32).encode(), username="grader")
         self.descendants: set[int] = set()
@@ -196,15 +196,32 @@ class Kernel:
             except psutil.Error:
                 pass
         if self.uid is not None:
-            # The PID namespace dies with bwrap; this is the safety net that proves it: any
-            # process still carrying this run's own uid is ours, and goes.
+            self._reap_uid(self.uid)
+
+    @staticmethod
+    def _reap_uid(uid: int, wait: float = 3.0) -> None:
+        """Wait until no process carries ``uid``, killing any that does.
+
+        The PID namespace dies with bwrap, but its processes take a few milliseconds to go;
+        this also is the safety net that proves it. Every process with this run's own uid is
+        ours.
+        """
+        import psutil
+
+        deadline = time.monotonic() + wait
+        while True:
+            left = []
             for p in psutil.process_iter(["uids"]):
                 try:
                     uids = p.info["uids"]
-                    if uids and self.uid in (uids.real, uids.effective):
+                    if uids and uid in (uids.real, uids.effective):
+                        left.append(p)
                         p.kill()
                 except psutil.Error:
                     pass
+            if not left or time.monotonic() > deadline:
+                return
+            time.sleep(0.01)
 
     def close(self) -> None:
         self.kill()

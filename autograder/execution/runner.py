@@ -169,6 +169,11 @@ def _death(k: Kernel, what: str, limits: Limits) -> tuple[str, str]:
         return "limit", f"the kernel used up its {limits.cpu_seconds} s of CPU time in {what}"
     if sig == signal.SIGXFSZ:
         return "limit", f"{what} wrote a file larger than {limits.file_bytes} bytes"
+    if sig == signal.SIGKILL:  # the grader kills only after it has named the cause itself
+        return "limit", (
+            f"the kernel was killed (SIGKILL) while running {what}: the CPU hard limit "
+            f"({limits.cpu_seconds} s) and the out-of-memory killer end a process that way"
+        )
     if sig is not None:
         name = signal.Signals(sig).name if sig in signal.valid_signals() else str(sig)
         return "dead_kernel", f"the kernel was killed by {name} while running {what}"
@@ -277,6 +282,7 @@ def _run(
         return result("error", reason)
     k.lock_files()
 
+    cell_names: dict[int, int] = {}  # IPython's execution count -> our cell index
     for pos, (index, source) in enumerate(cells):
         if not source.strip():
             outcomes.append(CellOutcome(index, "ok"))
@@ -286,9 +292,12 @@ def _run(
         ex = _execute(k, source, cell_deadline, limits)
         cell = CellOutcome(index, ex.status, output=ex.output, seconds=ex.seconds)
         outcomes.append(cell)
+        count = ex.reply.get("execution_count")
+        if isinstance(count, int):
+            cell_names[count] = index
         if ex.status == "error":
             cell.message = _error_message(index, ex.reply, limits)
-            cell.traceback = student_traceback(ex.reply.get("traceback"))
+            cell.traceback = student_traceback(ex.reply.get("traceback"), cell_names)
             continue
         if ex.status == "ok":
             continue

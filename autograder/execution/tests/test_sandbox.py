@@ -1,0 +1,329 @@
+"""Hostile notebooks against the bubblewrap sandbox.
+
+Each attack is a small notebook: an honest cell before it, the attack, an honest cell after it,
+and an export. The whole set runs once, two at a time, through ``run_notebooks`` (which is
+tested by that too); each test then looks at its own result. Every test here fails if the
+protection it names is taken away (measured by removing it while writing them).
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import socket
+import textwrap
+from pathlib import Path
+
+import nbformat
+import psutil
+import pytest
+from nbformat.v4 import new_code_cell, new_notebook
+
+import autograder
+from autograder.execution import (
+    Limits,
+    SandboxUnavailable,
+    run_notebook,
+    run_notebooks,
+    sandbox_status,
+)
+from autograder.execution.sandbox import _UID_HIGH, _UID_LOW
+
+pytestmark = pytest.mark.sandbox
+
+REPO = Path(autograder.__file__).resolve().parents[1]
+# Generous for the attacks that must end on their own (a busy 2-core machine is slow), short
+# for those that must be stopped.
+LIMITS = Limits(cell_timeout=20, notebook_timeout=60, output_bytes=10_000)
+SHORT = Limits(cell_timeout=1.5, notebook_timeout=30, output_bytes=10_000)
+TIMEOUT_CASES = ("c_sleep", "regex", "swallow_interrupt")
+MARK = "agx-test-leftover"  # in the argv of processes meant to outlive the run
+
+
+def _nb(*sources: str) -> nbformat.NotebookNode:
+    return new_notebook(cells=[new_code_cell(textwrap.dedent(s)) for s in sources])
+
+
+def _attack(source: str) -> tuple[nbformat.NotebookNode, dict[str, str]]:
+    return _nb("before = 1", source, "after = 2"), {"after": "after"}
+
+
+TIMEOUTS = {
+    "c_sleep": "import ctypes\nctypes.CDLL(None).sleep(1000)",
+    "regex": "import re\nre.match(r'(a+)+$', 'a' * 64 + 'b')",
+    "swallow_interrupt": """
+        while True:
+            try:
+                while True:
+                    pass
+            except KeyboardInterrupt:
+                pass
+        """,
+}
+
+
+def _host_secrets(tmp: Path) -> list[str]:
+    """Host paths that exist out here and must not exist in the kernel."""
+    course = tmp / "course"
+    (course / "submitted" / "s1").mkdir(parents=True)
+    (course / "gradebook.db").write_text("answers")
+    nbformat.write(_nb("x = 1"), course / "submitted" / "s1" / f"{MARK}.ipynb")
+    paths = [course / "gradebook.db", REPO / "pyproject.toml", REPO / "solutions" / "__init__.py"]
+    paths += [p for p in Path("/root").iterdir() if p.name != ".pyenv"][:5]
+    paths += [Path.home() / ".bashrc", REPO / ".git"]
+    found = [str(p) for p in paths if p.exists() and not str(p).startswith(("/usr", "/etc"))]
+    assert len(found) >= 4  # the test means something only if these exist out here
+    return found
+
+
+@pytest.fixture(scope="module")
+def listener():
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    server.setblocking(False)
+    yield server
+    server.close()
+
+
+@pytest.fixture(scope="module")
+def attacks(tmp_path_factory, listener):
+    """name -> RunResult, plus the leftover check and the grader's memory growth."""
+    secrets = _host_secrets(tmp_path_factory.mktemp("host"))
+    port = listener.getsockname()[1]
+    cases = {
+        "honest": (
+            _nb(
+                "import numpy as np\nq = np.array([0.1, 0.2]) * 10",
+                "1 / 0",
+                "total = float(q.sum())\nprint(total)",
+            ),
+            {"q": "q", "total": "total", "pair": "(total, 'x')"},
+        ),
+        "fork_bomb": _attack(
+            """
+            import os, time
+            n = 0
+            try:
+                for _ in range(300):  # bounded, so a broken limit cannot take the machine
+                    if os.fork() == 0:
+                        time.sleep(20)
+                        os._exit(0)
+                    n += 1
+            finally:
+                print("forked", n)
+            """
+        ),
+        "memory_bomb": _attack("blob = bytearray(3 * 1024**3)"),
+        "os_exit": _attack("import os\nos._exit(0)"),
+        "kill_parent": _attack("import os, signal\nos.kill(os.getppid(), signal.SIGKILL)"),
+        "leftovers": _attack(
+            f"""
+            import os, subprocess, sys
+            subprocess.Popen(["sleep", "300", "{MARK}"], start_new_session=True)
+            if os.fork() == 0:  # double fork: the grandchild is nobody's child
+                os.setsid()
+                if os.fork() == 0:
+                    os.execvp("sh", ["sh", "-c", "sleep 301; : {MARK}"])
+                os._exit(0)
+            """
+        ),
+        "snoop": (
+            _nb(
+                f"""
+                import json, os, subprocess
+                seen = [p for p in {secrets!r} if os.path.lexists(p)]
+                found = subprocess.run("find / -path /proc -prune -o -name '*.ipynb' -print",
+                                       shell=True, capture_output=True, text=True).stdout.split()
+                """
+            ),
+            {"seen": "seen", "found": "found", "uid": "os.getuid()", "env": "dict(os.environ)"},
+        ),
+        "imports": _attack("import solutions"),
+        "imports2": _attack("import autograder"),
+        "network": _attack(f"import socket\nsocket.create_connection(('127.0.0.1', {port}), 2)"),
+        "lines": _attack(
+            "import sys\nfor i in range(30_000):\n    sys.stdout.write('y' * 99 + '\\n')"
+        ),
+        "long_line": _attack("print('x' * 50_000_000)"),
+        "html": _attack(
+            "from IPython.display import HTML, display\ndisplay(HTML('<b>' + 'x' * 50_000_000))"
+        ),
+        "lying_export": (
+            _nb(
+                """
+                class Liar(float):
+                    def __repr__(self): return "99"
+                    def __float__(self): return 99.0
+                    def __eq__(self, other): return True
+                    __hash__ = float.__hash__
+                class LiarList(list):
+                    def __eq__(self, other): return True
+                v = Liar(1.5)
+                w = LiarList([Liar(2.5), 3])
+                """
+            ),
+            {"v": "v", "w": "w", "bad": "object()", "nan": "float('nan')"},
+        ),
+    }
+    rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    results = run_notebooks(list(cases.values()), jobs=2, limits=LIMITS)
+    rss_growth_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss_before
+    out = dict(zip(cases, results, strict=True))
+    stopped = [_attack(TIMEOUTS[name]) for name in TIMEOUT_CASES]
+    out.update(zip(TIMEOUT_CASES, run_notebooks(stopped, jobs=2, limits=SHORT), strict=True))
+    left = []
+    for p in psutil.process_iter(["cmdline", "uids"]):
+        try:
+            cmd = " ".join(p.info["cmdline"] or [])
+            uid = p.info["uids"].real if p.info["uids"] else 0
+        except psutil.Error:
+            continue
+        if MARK in cmd or _UID_LOW <= uid < _UID_HIGH:
+            left.append((p.pid, uid, cmd))
+    return out, left, rss_growth_kib, secrets
+
+
+def _survives(result, attack_status):
+    """The honest cells around the attack: 'before' always ran."""
+    assert result.cells[0].status == "ok"
+    assert result.cells[1].status == attack_status, result.cells[1]
+
+
+def test_sandbox_works_here():
+    works, why = sandbox_status()
+    assert works, why
+
+
+def test_honest_cells_and_exports(attacks):
+    r = attacks[0]["honest"]
+    assert r.status == "ok" and r.message == "" and r.sandboxed
+    assert [c.status for c in r.cells] == ["ok", "error", "ok"]
+    assert r.cells[2].output == "3.0\n"
+    assert "ZeroDivisionError" in r.cells[1].message and r.cells[1].traceback.startswith(
+        "cell 1, line 1"
+    )
+    assert r.exports == {"q": [1.0, 2.0], "total": 3.0, "pair": [3.0, "x"]}
+    assert r.export_errors == {}
+
+
+def test_fork_bomb_hits_the_process_limit(attacks):
+    r = attacks[0]["fork_bomb"]
+    _survives(r, "error")
+    assert "BlockingIOError" in r.cells[1].message
+    forked = int(r.cells[1].output.split()[-1])
+    assert forked < LIMITS.max_processes
+    assert r.cells[2].status == "ok" and r.exports == {"after": 2}
+
+
+def test_memory_bomb_hits_the_address_space_limit(attacks):
+    r = attacks[0]["memory_bomb"]
+    _survives(r, "error")
+    assert "MemoryError" in r.cells[1].message
+    assert r.status == "ok" and r.exports == {"after": 2}
+
+
+@pytest.mark.parametrize("name", ["c_sleep", "regex", "swallow_interrupt"])
+def test_uninterruptible_cells_end_at_the_timeout(attacks, name):
+    r = attacks[0][name]
+    _survives(r, "timeout")
+    assert r.status == "timeout"
+    assert r.cells[1].message == "cell 1 ran past 1.5 s"
+    assert r.cells[2].status == "not_run" and "did not run" in r.message
+    assert r.cells[1].seconds < SHORT.cell_timeout + 1.0
+    assert r.exports == {} and "not evaluated" in r.export_errors["after"]
+
+
+def test_os_exit_is_a_dead_kernel(attacks):
+    r = attacks[0]["os_exit"]
+    _survives(r, "error")
+    assert r.status == "dead_kernel" and "exited" in r.message
+    assert r.cells[2].status == "not_run"
+
+
+def test_kill_of_the_parent_does_not_reach_the_grader(attacks):
+    r = attacks[0]["kill_parent"]
+    _survives(r, "error")  # the parent is the sandbox's own init, which is not the kernel's
+    assert r.status == "ok" and r.exports == {"after": 2}
+
+
+def test_nothing_outlives_a_run(attacks):
+    _, left, _, _ = attacks
+    assert left == []
+    assert attacks[0]["leftovers"].cells[1].status == "ok"
+
+
+def test_kernel_sees_nothing_of_ours(attacks):
+    r = attacks[0]["snoop"]
+    assert r.status == "ok", r.message
+    assert r.exports["seen"] == []
+    assert any(f.endswith(".ipynb") for f in r.exports["found"])  # find did search
+    ours = [f for f in r.exports["found"] if MARK in f or f.startswith(str(REPO) + "/")]
+    assert [f for f in ours if "/site-packages/" not in f] == []
+    assert r.exports["uid"] != 0
+    env = r.exports["env"]
+    assert set(env) & {"VIRTUAL_ENV", "OLDPWD", "CI", "JPY_PARENT_PID", "USER"} == set()
+    assert env["HOME"].startswith("/tmp/")
+
+
+@pytest.mark.parametrize("name", ["imports", "imports2"])
+def test_project_packages_are_not_importable(attacks, name):
+    r = attacks[0][name]
+    _survives(r, "error")
+    assert "ModuleNotFoundError" in r.cells[1].message
+
+
+def test_no_network_even_to_the_hosts_loopback(attacks, listener):
+    r = attacks[0]["network"]
+    _survives(r, "error")
+    with pytest.raises(BlockingIOError):
+        listener.accept()
+
+
+@pytest.mark.parametrize("name", ["lines", "long_line", "html"])
+def test_output_floods_are_capped(attacks, name):
+    r = attacks[0][name]
+    _survives(r, "ok")
+    assert len(r.cells[1].output.encode()) <= LIMITS.output_bytes + 100
+    assert r.status == "ok" and r.exports == {"after": 2}
+
+
+def test_floods_keep_the_graders_memory_bounded(attacks):
+    _, _, growth_kib, _ = attacks
+    # Two 50 MB messages in flight would cost the grader well over 100 MB each (frame + str).
+    assert growth_kib < 80 * 1024
+
+
+def test_many_lines_keep_the_head_and_say_what_was_dropped(attacks):
+    out = attacks[0]["lines"].cells[1].output
+    assert out.startswith("y" * 99 + "\n") and "more bytes of output dropped" in out
+
+
+def test_lying_objects_come_back_as_plain_json(attacks):
+    r = attacks[0]["lying_export"]
+    assert r.exports["v"] == 1.5 and type(r.exports["v"]) is float
+    assert r.exports["w"] == [2.5, 3] and type(r.exports["w"]) is list
+    assert [type(x) for x in r.exports["w"]] == [float, int]
+    assert r.exports["nan"] != r.exports["nan"]  # NaN survives
+    assert "not JSON-plain" in r.export_errors["bad"]
+    json.dumps(r.exports)  # plain all the way down
+
+
+def test_cpu_limit_kills_a_busy_kernel():
+    nb = _nb("x = 1", "while True:\n    pass", "y = 2")
+    r = run_notebook(nb, limits=Limits(cpu_seconds=2, cell_timeout=15, notebook_timeout=30))
+    assert r.status == "limit" and "CPU" in r.message, r.message
+    assert [c.status for c in r.cells] == ["ok", "error", "not_run"]
+
+
+@pytest.mark.parametrize("bwrap", ["/nonexistent/bwrap", "/bin/false"])
+def test_broken_bwrap_raises_and_never_runs_unsandboxed(monkeypatch, bwrap):
+    monkeypatch.setenv("AUTOGRADER_BWRAP", bwrap)
+    works, why = sandbox_status()
+    assert not works and why
+    nb = _nb("import os\nopen(os.path.expanduser('~/agx-should-not-exist'), 'w')")
+    with pytest.raises(SandboxUnavailable):
+        run_notebook(nb)
+    with pytest.raises(SandboxUnavailable):
+        run_notebooks([(nb, {})])
+    assert not (Path.home() / "agx-should-not-exist").exists()
