@@ -95,7 +95,7 @@ def _bar(total: int, desc: str):
     from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, unit="nb", file=sys.stderr, leave=False,
-                disable=total < 2)
+                disable=total < 2 or not sys.stderr.isatty())
 
 
 def _print_variant(variant: dict, released: bool) -> None:

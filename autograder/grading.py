@@ -208,8 +208,10 @@ def grade(
         else:
             path = course.results_path(assignment, job.student)
             write_json(path, record)
+            started = time.perf_counter()
             record_in_gradebook(course, assignment, job, record)
             record["recorded"] = True
+            record["record_seconds"] = round(time.perf_counter() - started, 3)
             write_json(path, record)
         records[job.student] = record
         if progress:

@@ -120,8 +120,11 @@ def is_test(cell: NotebookNode) -> bool:
     return bool(meta.get("grade")) and not meta.get("solution")
 
 
-def personalize(release: NotebookNode, variant: dict[str, Any]) -> NotebookNode:
-    """A student's copy of the release notebook: their parameters in the locked cell."""
+def personalize(
+    release: NotebookNode, variant: dict[str, Any], *, scene: bool = True
+) -> NotebookNode:
+    """A student's copy of the release notebook: their parameters in the locked cell (and, for
+    puma_dh, the picture of their configuration unless ``scene`` is False)."""
     nb = copy.deepcopy(release)
     find_cell(nb, PARAMS_CELL).source = params_source(variant["assignment"], variant["params"])
     nb.metadata["autograder"] = {
@@ -129,7 +132,7 @@ def personalize(release: NotebookNode, variant: dict[str, Any]) -> NotebookNode:
         "student": variant["student"],
         "generator_version": variant["generator_version"],
     }
-    if variant["assignment"] == "puma_dh":
+    if variant["assignment"] == "puma_dh" and scene:
         from .scene import attach_configuration
 
         attach_configuration(nb, variant["params"]["q_shown"])

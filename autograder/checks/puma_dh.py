@@ -47,18 +47,31 @@ def _values(joint: int, q: float, dims: dict[str, float]) -> dict[str, float]:
 
 
 def check_row(joint: int, row: Any, private: dict) -> str | None:
-    """None when ``row`` (4 strings) gives the reference link transform, else the reason."""
+    """None when ``row`` (4 strings) gives the reference link's frames, else the reason.
+
+    The row must give the reference transform ``A_i`` at the joint angle its own theta entry
+    produces, and that theta must be ``q_i`` plus a constant: an offset (``q2 - pi/2``) only
+    moves the zero of the joint variable, so it describes the same frames (the joint value
+    check then reads q through the student's theta).
+    """
     if not isinstance(row, list) or len(row) != 4:
         return "a row must have 4 entries [alpha, a, d, theta]"
     ref = PUMA_DH_STRINGS[joint - 1]
+    offsets = []
     for dims, q in zip(private["samples"], private["angles"], strict=True):
         values = _values(joint, q, dims)
         try:
-            got = _row_transform(row, values)
+            alpha, a, d, theta = (evaluate(str(v), values) for v in row)
         except BadExpression as exc:
             return str(exc)
-        if not np.allclose(got, _row_transform(ref, values), atol=TOL):
+        got = np.asarray(dh.dh_transform(alpha, a, d, theta), dtype=float)
+        # reference at the same link angle: theta_ref(q') = q' (+ its constant offset 0)
+        ref_values = _values(joint, theta - evaluate(ref[3], _values(joint, 0.0, dims)), dims)
+        if not np.allclose(got, _row_transform(ref, ref_values), atol=TOL):
             return "it gives a different link transform"
+        offsets.append(theta - q)
+    if any(angle_diff(o, offsets[0]) > TOL for o in offsets):
+        return f"theta must be q{joint} plus a constant"
     return None
 
 
@@ -104,9 +117,7 @@ def grade(variant: dict, exported: dict, errors: dict, private: dict) -> list[Pa
     for i in range(6):
         # Through the student's own theta: an offset in their table shifts their q.
         got = _theta_at(i + 1, rows[i], q[i])
-        target = q_shown[i] if got is not None else q_shown[i]
-        got = q[i] if got is None else got
-        if angle_diff(got, target) > Q_TOL:
+        if angle_diff(q[i] if got is None else got, q_shown[i]) > Q_TOL:
             wrong.append(f"q{i + 1} = {q[i]:.4g}")
     score = Q_POINTS * (6 - len(wrong))
     message = "q: all 6 joint values right." if not wrong else (

@@ -1,4 +1,5 @@
-"""Honest student answers (numpy only, as a student's kernel can import nothing of ours)."""
+"""Sample student answers (numpy only, as a student's kernel can import nothing of ours):
+correct ones and one wrong answer per assignment, for the tests and the benchmark."""
 
 from __future__ import annotations
 
@@ -58,16 +59,19 @@ def ik(p, R, d_tcp):
     },
 }
 
-#: One wrong answer per assignment: (answer cell, source, part that must lose its points).
+#: One wrong answer per assignment: (answer cell, source, the part that loses points).
 WRONG: dict[str, tuple[str, str, str]] = {
     "transmission": ("answer_J_2", "J_2 = J_m * n_r", "test_J_2"),
+    # Row 3 with a and d swapped: that row's 0.75 points of the table.
     "puma_dh": ("answer_dh", ANSWERS["puma_dh"]["answer_dh"].replace("'E', '0'", "'0', 'E'"),
                 "test_dh"),
     "workspace_3r": ("answer_radii", ANSWERS["workspace_3r"]["answer_radii"].replace(
         "R_in = max(0.0, s[2] - s[0] - s[1])", "R_in = 0.37 * R_out + 0.011"),
         "test_R_in"),
-    "cartesian_ik": ("answer_solutions", "solutions = ik(p_d, R_d, d_tcp)[:1]",
-                     "test_solutions"),
+    # Forgot to move from the TCP back to the wrist centre (p_W = p - d_tcp * a).
+    "cartesian_ik": ("answer_solutions",
+                     "solutions = [[p_d[2], p_d[1], p_d[0]] + list(s[3:])"
+                     " for s in ik(p_d, R_d, d_tcp)]", "test_solutions"),
 }
 
 
@@ -79,3 +83,7 @@ def fill(template, answers: dict[str, str]):
         if gid in answers:
             cell.source = answers[gid]
     return nb
+
+
+#: Points the WRONG answer loses (the whole part, except one DH row of the table's six).
+WRONG_LOSS = {"transmission": 2.0, "puma_dh": 0.75, "workspace_3r": 2.0, "cartesian_ik": 4.0}

@@ -1,0 +1,45 @@
+"""Shared fixtures: a course graded once per test session (under pytest's tmp_path)."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from autograder import grading, notebooks
+from autograder.course import Course
+from autograder.execution import sandbox_status
+from autograder.samples import ANSWERS, WRONG, fill
+
+ASSIGNMENTS = ["transmission", "puma_dh", "workspace_3r", "cartesian_ik"]
+SANDBOX = sandbox_status()[0]
+
+
+def submit(course: Course, assignment: str, student: str, answers: dict[str, str]) -> None:
+    nb = fill(course.student_template(assignment, student), answers)
+    notebooks.write(nb, course.submission_path(assignment, student))
+
+
+@pytest.fixture(scope="session")
+def graded_course(tmp_path_factory):
+    """honest: all right; wrong: one wrong part; untouched: the release as it came;
+    broken: invalid JSON; other: a notebook of another assignment; late: never submitted."""
+    course = Course(tmp_path_factory.mktemp("graded") / "course")
+    for a in ASSIGNMENTS:
+        course.release(a, ["honest", "wrong", "untouched", "late"])
+    course.release("transmission", ["broken", "other"])
+    for a in ASSIGNMENTS:
+        submit(course, a, "honest", ANSWERS[a])
+        submit(course, a, "wrong", {**ANSWERS[a], WRONG[a][0]: WRONG[a][1]})
+        path = course.submission_path(a, "untouched")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(course.release_path(a, "untouched"), path)
+    bad = course.submission_path("transmission", "broken")
+    bad.parent.mkdir(parents=True, exist_ok=True)
+    bad.write_text('{"cells": [ this is not json')
+    other = course.submission_path("transmission", "other")
+    other.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(course.release_path("puma_dh", "honest"), other)
+    records = {a: {r["student"]: r for r in grading.grade(course, a, jobs=2, sandbox=SANDBOX)}
+               for a in ASSIGNMENTS}
+    return course, records

@@ -1,0 +1,113 @@
+"""The checks: tolerances, DH tables by meaning, solution sets modulo 2*pi, exact part losses."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from autograder import assignments, checks, notebooks
+from autograder.checks.expressions import BadExpression, evaluate
+from autograder.samples import ANSWERS, WRONG, WRONG_LOSS, fill
+from autograder.stress import run_in_process
+from autograder.variants import exam_variant, make_variant
+
+RNG = np.random.default_rng(7)
+
+
+def _grade(variant, exported, errors=None):
+    exports, private = checks.plan(variant, RNG)
+    return {r.grade_id: r for r in checks.grade(variant, exported, errors or {}, private)}
+
+
+@pytest.mark.parametrize("values", [(107.38, 2.3061, 6.9845), (107.4153, 2.3076, 6.9823)])
+def test_transmission_accepts_the_exams_rounding(values):
+    got = _grade(exam_variant("transmission"), dict(zip(
+        ["n_r", "J_2", "ddtheta_2_max"], values, strict=True)))
+    assert [r.points for r in got.values()] == [2.0, 2.0, 2.0]
+
+
+def test_transmission_wrong_and_follow_through():
+    got = _grade(exam_variant("transmission"), {"n_r": 98.7, "J_2": 2e-4 * 98.7**2,
+                                                "ddtheta_2_max": 0.3 / (2 * 2e-4 * 98.7)})
+    assert got["test_n_r"].points == 0 and "expected 107.42" in got["test_n_r"].message
+    assert got["test_J_2"].points == 2 and "follow-through" in got["test_J_2"].message
+    assert got["test_ddtheta_2_max"].points == 2
+    got = _grade(exam_variant("transmission"), {"n_r": 107.4, "J_2": "2.3"},
+                 {"ddtheta_2_max": "NameError: name 'ddtheta_2_max' is not defined"})
+    assert got["test_J_2"].points == 0 and "should be a number" in got["test_J_2"].message
+    assert "NameError" in got["test_ddtheta_2_max"].message
+
+
+REFERENCE_DH = [["-pi/2", "0", "0", "q1"], ["0", "A", "D", "q2"], ["-pi/2", "E", "0", "q3"],
+                ["-pi/2", "0", "B", "q4"], ["pi/2", "0", "0", "q5"], ["0", "0", "C", "q6"]]
+
+
+def test_dh_by_meaning_not_by_string():
+    v = exam_variant("puma_dh")
+    same = [["3*pi/2", "0", "0.0", "q1 + 0"], ["0", "A", "D", "q2 + 2*pi"],
+            ["-pi/2", "E", "0", "q3"], ["-pi/2", "0", "B", "q4 - 2*pi"],
+            ["pi/2", "0", "0", "q5"], ["2*pi", "0", "C", "q6"]]
+    got = _grade(v, {"dh": same, "q": v["params"]["q_shown"]})
+    assert got["test_dh"].points == 4.5 and got["test_q"].points == 1.5
+    wrong = [row[:] for row in REFERENCE_DH]
+    wrong[2][1], wrong[3][2] = "-E", "A"  # two wrong rows: 1.5 points lost, exactly
+    got = _grade(v, {"dh": wrong, "q": v["params"]["q_shown"]})
+    assert got["test_dh"].points == 3.0
+    assert "row 3" in got["test_dh"].message and "row 4" in got["test_dh"].message
+
+
+def test_dh_offsets_move_q_and_bad_entries_are_safe():
+    v = exam_variant("puma_dh")
+    shifted = [row[:] for row in REFERENCE_DH]
+    shifted[1][3] = "q2 - pi/2"  # the same frames, if q2 is pi/2 larger
+    q = list(v["params"]["q_shown"])
+    q[1] += math.pi / 2
+    got = _grade(v, {"dh": shifted, "q": q})
+    assert got["test_dh"].points == 4.5 and got["test_q"].points == 1.5
+    got = _grade(v, {"dh": REFERENCE_DH, "q": q})
+    assert got["test_q"].points == 1.25 and "q2" in got["test_q"].message
+    evil = [row[:] for row in REFERENCE_DH]
+    evil[0][0] = "__import__('os').system('true')"
+    assert _grade(v, {"dh": evil, "q": q})["test_dh"].points == 3.75
+    with pytest.raises(BadExpression):
+        evaluate("9**9**9", {"pi": math.pi})
+
+
+def test_ik_sets_modulo_two_pi_any_order():
+    from autograder.checks.cartesian_ik import same_set
+
+    a = [[1, 2, 3, math.pi, 3 * math.pi / 4, math.pi / 4], [1, 2, 3, 0, -3 * math.pi / 4, 0.5]]
+    b = [[1, 2, 3, 0, 5 * math.pi / 4, 0.5 + 2 * math.pi], [1, 2, 3, -math.pi, 3 * math.pi / 4,
+                                                           math.pi / 4]]
+    assert same_set(b, a, 1e-9)
+    assert not same_set(b[:1], a, 1e-9) and not same_set(b + b[:1], a, 1e-9)
+    v = exam_variant("cartesian_ik")
+    sols = v["answers"]["solutions"]
+    typed = [[round(x, 4) for x in s] for s in reversed(sols)]
+    got = _grade(v, {"solutions": typed})
+    assert got["test_solutions"].points == 4.0
+    got = _grade(v, {"solutions": typed + [[0, 0, 0, 0, 0, 0]]})
+    assert got["test_solutions"].points == 3.0
+
+
+@pytest.mark.parametrize("assignment", assignments.names())
+def test_a_wrong_answer_loses_exactly_its_parts_points(assignment):
+    """Honest answers earn full marks; one wrong answer loses exactly that part, on 5 variants."""
+    source = notebooks.read(assignments.get(assignment).source)
+    cell, wrong_source, part = WRONG[assignment]
+    for i in range(5):
+        v = make_variant("wrong-test", assignment, f"s{i}")
+        template = notebooks.personalize(source, v, scene=False)
+        wrong = {**ANSWERS[assignment], cell: wrong_source}
+        for answers, lost in ((ANSWERS[assignment], 0.0), (wrong, WRONG_LOSS[assignment])):
+            nb = notebooks.rebuild(template, notebooks.answer_sources(fill(template, answers),
+                                                                      template))
+            exports, private = checks.plan(v, RNG)
+            exported, errors, cell_errors = run_in_process(notebooks.for_execution(nb), exports)
+            assert not cell_errors
+            results = checks.grade(v, exported, errors, private)
+            for r in results:
+                expected = r.max_points - (lost if r.grade_id == part else 0.0)
+                assert r.points == expected, (v["params"], r)
