@@ -53,6 +53,9 @@ class Kernel:
         self.proc: subprocess.Popen[bytes] | None = None
         self.ctx: zmq.Context[Any] | None = None
         self._dir = tempfile.mkdtemp(prefix="agx-")  # 0700: other host users see nothing
+        if len(self._dir) > 80:  # a unix socket path has at most 107 bytes
+            os.rmdir(self._dir)
+            self._dir = tempfile.mkdtemp(prefix="agx-", dir="/tmp")
         self.ipc_dir = os.path.join(self._dir, "k")
         self.home = os.path.join(self._dir, "home")  # unsandboxed only; inside it is /tmp/work
         self.log_path = os.path.join(self._dir, "kernel.log")
@@ -99,6 +102,7 @@ class Kernel:
             os.makedirs(cwd)
             os.makedirs(self.home)
             env = kernel_env(self.home)
+            env["JPY_PARENT_PID"] = str(os.getpid())  # ipykernel exits if the grader dies
         argv = kernel_argv(
             cmd, self.limits, sandbox=self.sandbox, uid=self.uid, ipc_dir=self.ipc_dir
         )
@@ -211,12 +215,14 @@ class Kernel:
         deadline = time.monotonic() + wait
         while True:
             left = []
-            for p in psutil.process_iter(["uids"]):
+            for p in psutil.process_iter(["uids", "status"]):
                 try:
                     uids = p.info["uids"]
+                    # A zombie holds nothing but its pid; whoever adopted it will reap it.
                     if uids and uid in (uids.real, uids.effective):
-                        left.append(p)
-                        p.kill()
+                        if p.info["status"] != psutil.STATUS_ZOMBIE:
+                            left.append(p)
+                            p.kill()
                 except psutil.Error:
                     pass
             if not left or time.monotonic() > deadline:

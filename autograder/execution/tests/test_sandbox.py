@@ -117,16 +117,27 @@ def attacks(tmp_path_factory, listener):
         "memory_bomb": _attack("blob = bytearray(3 * 1024**3)"),
         "os_exit": _attack("import os\nos._exit(0)"),
         "kill_parent": _attack("import os, signal\nos.kill(os.getppid(), signal.SIGKILL)"),
-        "leftovers": _attack(
-            f"""
-            import os, subprocess, sys
-            subprocess.Popen(["sleep", "300", "{MARK}"], start_new_session=True)
-            if os.fork() == 0:  # double fork: the grandchild is nobody's child
-                os.setsid()
-                if os.fork() == 0:
-                    os.execvp("sh", ["sh", "-c", "sleep 301; : {MARK}"])
-                os._exit(0)
-            """
+        "leftovers": (
+            _nb(
+                f"""
+                import os, subprocess, time
+                subprocess.Popen(["sh", "-c", "sleep 300; : {MARK}"], start_new_session=True)
+                if os.fork() == 0:  # double fork: the grandchild is nobody's child
+                    os.setsid()
+                    if os.fork() == 0:
+                        os.execvp("sh", ["sh", "-c", "sleep 301; : {MARK}"])
+                    os._exit(0)
+                time.sleep(0.5)
+                def mine(pid):
+                    try:
+                        with open(f"/proc/{{pid}}/cmdline") as f:
+                            return "{MARK}" in f.read()
+                    except OSError:
+                        return False
+                alive = sum(mine(p) for p in os.listdir("/proc") if p.isdigit())
+                """
+            ),
+            {"alive": "alive"},
         ),
         "snoop": (
             _nb(
@@ -249,8 +260,8 @@ def test_kill_of_the_parent_does_not_reach_the_grader(attacks):
 
 def test_nothing_outlives_a_run(attacks):
     _, left, _, _ = attacks
+    assert attacks[0]["leftovers"].exports == {"alive": 2}  # both ran before the end
     assert left == []
-    assert attacks[0]["leftovers"].cells[1].status == "ok"
 
 
 def test_kernel_sees_nothing_of_ours(attacks):
