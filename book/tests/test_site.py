@@ -85,6 +85,8 @@ def visit(browser, url: str, screenshot: Path | None = None) -> Visit:
             v.canvases.append(canvas_stats(pane.locator("canvas").screenshot()))
         v.text = page.locator("main").first.inner_text() if page.locator("main").count() else ""
         if screenshot is not None:
+            page.evaluate("() => { document.activeElement && document.activeElement.blur();"
+                          " window.scrollTo(0, 0); }")
             screenshot.parent.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(screenshot), full_page=True)
     finally:
