@@ -48,6 +48,7 @@ from solutions.transforms import check_rotation, homogeneous, rot_z, wrap_angle
 
 __all__ = [
     "R03",
+    "OVERVIEW_GRID",
     "stretched_wrist_orientation",
     "cartesian_scene",
     "wrist_family_scene",
@@ -58,6 +59,8 @@ __all__ = [
 
 #: The constant orientation of frame 3 (the prismatic joints do not rotate).
 R03 = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+#: Edge of the ground grid of the scenes (m): 40 squares across.
+OVERVIEW_GRID = 12.0
 _ROOT = "c"
 _GANTRY_COLOR = 0x8A939B
 _WRIST_COLORS = (0xE67E22, 0x27AE60, 0x34495E)  # links 4, 5, 6
@@ -212,7 +215,7 @@ def cartesian_scene(
     d_tcp = float(d_tcp)
     table = ck.cartesian_3p3r_table(d_tcp)
     w = dh.link_frames(table, qs[0])[3][:3, 3]
-    vis = scene.new_scene(grid=12.0)
+    vis = scene.new_scene(grid=OVERVIEW_GRID)
     if view == "wrist":
         s = d_tcp / 0.15
         look_at(vis, w + s * np.array([0.3, -0.72, 0.22]), w + s * np.array([-0.05, 0, -0.07]))
