@@ -159,7 +159,7 @@ def construction_figure(
     _region(left, j2, r_in23, r_out23, color=FILL, alpha=0.5, lw=0)
     _circles(left, j2, (r_in23, r_out23), color="k", lw=1)
     pts = j2 + ws.sample_reachable((l2, l3), n_samples, seed=seed)
-    left.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, color=SAMPLES, alpha=0.5)
+    left.plot(pts[:, 0], pts[:, 1], ",", color=SAMPLES)
     _circles(left, (0, 0), (R_in, R_out), color="0.6", lw=0.8, ls="--")
     for q in ((q1, 0.0, 0.0), (q1, 0.8, np.pi), (q1, 2.2, 0.9)):
         _arm(left, (l1, l2, l3), q, alpha=0.9 if q[2] == 0 else 0.45)
@@ -172,7 +172,7 @@ def construction_figure(
         c = l1 * np.array([np.cos(a), np.sin(a)])
         _circles(right, c, (r_in23, r_out23), color="0.45", lw=0.5)
     pts = ws.sample_reachable((l1, l2, l3), n_samples, seed=seed)
-    right.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, color=SAMPLES, alpha=0.5)
+    right.plot(pts[:, 0], pts[:, 1], ",", color=SAMPLES)
     _circles(right, (0, 0), (R_in, R_out), color="k", lw=1.5)
     _circles(right, (0, 0), (l1,), color=LINK_COLORS[0], lw=1, ls=":")
     right.annotate(f"$R_{{in}}$ = {R_in:.2g}, $R_{{out}}$ = {R_out:.2g}", xy=(0, 0),
@@ -213,7 +213,7 @@ def cases_figure(
         R_in, R_out = ws.planar_radii(lengths)
         _region(ax, (0, 0), R_in, R_out, color=FILL, alpha=0.5, lw=0)
         pts = ws.sample_reachable(lengths, n_samples, seed=seed)
-        ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, color=SAMPLES, alpha=0.5)
+        ax.plot(pts[:, 0], pts[:, 1], ",", color=SAMPLES)
         _circles(ax, (0, 0), (R_in, R_out), color="k", lw=1.5)
         if show_inner_pose:
             _arm(ax, lengths, configuration_at_radius(lengths, R_in, np.pi / 4))
