@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from . import assignments
+from .course import CourseError
 
 DEFAULT_COURSE = "./course"
 
@@ -76,7 +77,7 @@ def _roster(path: Path) -> list[str]:
     try:
         lines = path.read_text().splitlines()
     except OSError as exc:
-        raise SystemExit(f"error: {path}: {exc.strerror}") from None
+        raise CourseError(f"{path}: {exc.strerror}") from None
     ids = []
     for n, line in enumerate(lines, start=1):
         line = line.split("#", 1)[0].strip()
@@ -87,7 +88,7 @@ def _roster(path: Path) -> list[str]:
             continue
         ids.append(first)
     if not ids:
-        raise SystemExit(f"error: {path}: no student ids in the roster")
+        raise CourseError(f"{path}: no student ids in the roster")
     return ids
 
 
@@ -158,8 +159,8 @@ def run(args: argparse.Namespace) -> int:
                 records = grade(course, args.assignment, students, jobs=args.jobs,
                                 sandbox=not args.unsafe_no_sandbox, progress=bar.update)
             except SandboxUnavailable as exc:
-                raise SystemExit(
-                    f"error: the sandbox does not work here ({exc}); refusing to run students' "
+                raise CourseError(
+                    f"the sandbox does not work here ({exc}); refusing to run students' "
                     "code without it. Pass --unsafe-no-sandbox only for trusted notebooks."
                 ) from None
         for r in records:
@@ -199,8 +200,6 @@ def main(argv: list[str] | None = None) -> int:
 
     warnings.filterwarnings("ignore", module="nbgrader")
     args = _parser().parse_args(argv)
-    from .course import CourseError
-
     try:
         return run(args)
     except (CourseError, ValueError, OSError) as exc:

@@ -135,6 +135,8 @@ class Course:
         cfg.CourseDirectory.root = str(self.root)
         cfg.CourseDirectory.course_id = COURSE_ID
         cfg.CourseDirectory.db_url = self.db_url
+        cfg.Exchange.root = str(self.root / "exchange")  # never /usr/local/share (unwritable)
+        (self.root / "exchange").mkdir(exist_ok=True)
         cfg.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedError()"}
         for section, values in extra.items():
             for key, value in values.items():

@@ -53,16 +53,18 @@ def params_source(assignment: str, params: dict[str, Any]) -> str:
 
     >>> print(params_source("workspace_3r", {"l": [1.0, 0.4, 0.3]}))
     # Your parameters (locked). The grader uses its own stored copy of these numbers.
-    import numpy as np
     from math import pi
+    <BLANKLINE>
+    import numpy as np
     <BLANKLINE>
     l = [1.0, 0.4, 0.3]  # m, link lengths (l1, l2, l3)
     """
     spec = get(assignment)
     lines = [
         "# Your parameters (locked). The grader uses its own stored copy of these numbers.",
-        "import numpy as np",
         "from math import pi",
+        "",
+        "import numpy as np",
         "",
     ]
     for name in spec.params:

@@ -22,7 +22,9 @@ def practice_notebook(assignment: str, course: Course):
     course.ensure_master(assignment)
     variant = make_variant(PRACTICE_SEED, assignment, PRACTICE_STUDENT, GENERATOR_VERSION)
     nb = notebooks.personalize(notebooks.read(course.release_path(assignment)), variant)
-    nb.cells.insert(1, new_markdown_cell(NOTE))
+    note = new_markdown_cell(NOTE)
+    note.id = "practice-note"  # stable: regenerating gives no spurious diff
+    nb.cells.insert(1, note)
     for cell in nb.cells:
         if cell.cell_type == "code":
             cell.outputs, cell.execution_count = [], None

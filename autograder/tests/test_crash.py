@@ -1,0 +1,60 @@
+"""The gradebook survives a crash mid-batch: kill `grade`, export, grade again."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+from autograder import grading
+from autograder.assignments import get
+from autograder.course import Course
+from autograder.export import rows
+from autograder.samples import ANSWERS
+
+from .conftest import SANDBOX, submit
+
+STUDENTS = [f"s{i}" for i in range(8)]
+
+
+def test_kill_mid_batch_then_regrade(tmp_path):
+    course = Course(tmp_path / "course")
+    course.release("transmission", STUDENTS)
+    for s in STUDENTS:
+        submit(course, "transmission", s, ANSWERS["transmission"])
+    cmd = [sys.executable, "-m", "autograder", "--course", str(course.root), "grade",
+           "transmission", "--jobs", "1"] + ([] if SANDBOX else ["--unsafe-no-sandbox"])
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    results = course.path("autograder", "results", "transmission")
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            done = [json.loads(p.read_text()) for p in results.glob("*.json")] \
+                if results.exists() else []
+            if any(r.get("recorded") for r in done):
+                break
+            time.sleep(0.05)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)  # mid-batch, no clean-up of any kind
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+
+    con = sqlite3.connect(course.root / "gradebook.db")
+    assert con.execute("PRAGMA integrity_check").fetchone() == ("ok",)
+    con.close()
+    status = {r["student"]: r for r in rows(course) if r["assignment"] == "transmission"}
+    assert set(status) == set(STUDENTS)
+    assert any(r["status"] == "graded" for r in status.values())
+    assert any(r["status"] != "graded" for r in status.values()), "the batch was not cut"
+    for r in status.values():  # nothing unfinished is a silent 0
+        assert r["status"] in ("graded", "not graded") or r["status"].startswith("not recorded")
+        if r["status"] == "graded":
+            assert float(r["score"]) == get("transmission").max_score
+
+    grading.grade(course, "transmission", sandbox=SANDBOX, jobs=2)
+    status = {r["student"]: r for r in rows(course) if r["assignment"] == "transmission"}
+    assert all(r["status"] == "graded" and r["score"] == "6" for r in status.values()), status

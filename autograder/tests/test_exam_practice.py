@@ -1,0 +1,51 @@
+"""The printable exam sheet and the site's practice notebooks."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from autograder import cli, notebooks
+from autograder.assignments import names
+from autograder.practice import practice_notebook
+from autograder.variants import make_variant
+
+from .test_course import _solution_and_hidden_lines, _text_lines
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_exam_sheet_and_key(tmp_path, capsys):
+    assert cli.main(["exam", "--seed", "2024", "--out", str(tmp_path)]) == 0
+    written = capsys.readouterr().out.split()
+    assert {Path(p).name for p in written} == {"exam.md", "exam.html", "key.md", "key.html",
+                                               "puma_configuration.png"}
+    key = (tmp_path / "key.md").read_text()
+    exam = (tmp_path / "exam.md").read_text()
+    t = make_variant("2024", "transmission", "exam")
+    assert f"{t['answers']['n_r']:.4f}" in key and f"{t['answers']['n_r']:.4f}" not in exam
+    assert f"n_bg = {t['params']['n_bg']:g}" in exam
+    for name in ("exam.html", "key.html"):
+        html = (tmp_path / name).read_text()
+        assert not re.search(r"(src|href)=\"https?:", html)
+        assert "<table>" in html
+    assert "data:image/png;base64," in (tmp_path / "exam.html").read_text()
+    assert cli.main(["exam", "--seed", "2024", "--out", str(tmp_path / "again")]) == 0
+    assert (tmp_path / "again" / "key.md").read_text() == key  # the seed decides the numbers
+
+
+@pytest.mark.parametrize("assignment", names())
+def test_practice_notebooks(tmp_path, assignment):
+    from autograder.course import Course
+
+    nb = practice_notebook(assignment, Course(tmp_path / "c"))
+    text = "\n".join(c.source for c in nb.cells)
+    assert not _solution_and_hidden_lines(assignment) & _text_lines(text)
+    assert "BEGIN HIDDEN" not in text and "autograder" not in text
+    assert all(not c.outputs for c in nb.cells if c.cell_type == "code")
+    committed = REPO / "book" / "practice" / f"{assignment}.ipynb"
+    if committed.exists():  # the committed copy is what the command makes
+        ours = notebooks.read(committed)
+        assert [c.source for c in ours.cells] == [c.source for c in nb.cells]
