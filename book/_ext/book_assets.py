@@ -107,9 +107,10 @@ def _outdated(app: Sphinx, env, added, changed, removed) -> list[str]:
 
 def _page_assets(app: Sphinx, pagename: str, templatename: str, context: dict, doctree) -> None:
     if SCENE_MARKER in context.get("body", ""):
-        # Both deferred: they run in order, after the inline scene registrations have parsed.
-        app.builder.add_js_file("meshcat/main.min.js", defer="defer")
-        app.builder.add_js_file("meshcat-scenes.js", defer="defer")
+        # Both deferred: they run in order, after the inline scene registrations have parsed;
+        # priority 400 puts them before MathJax (500), whose typesetting would delay a scene.
+        app.builder.add_js_file("meshcat/main.min.js", priority=400, defer="defer")
+        app.builder.add_js_file("meshcat-scenes.js", priority=400, defer="defer")
 
 
 def _copy_assets(app: Sphinx, exception: Exception | None) -> None:

@@ -2,7 +2,8 @@
  *
  * Each scene fragment pushes {id, commands} onto window.meshcatScenes while the page parses;
  * this script (loaded with `defer`, after _static/meshcat/main.min.js) builds one
- * MeshCat.Viewer per scene and replays its base64 msgpack commands. No fetch/XHR: the site
+ * MeshCat.Viewer per scene, when the scene nears the viewport, and replays its base64
+ * msgpack commands. No fetch/XHR: the site
  * must work from file://, where Chromium blocks them.
  */
 (function () {
@@ -38,16 +39,62 @@
     pane.setAttribute("data-meshcat-ready", "1");
   }
 
+  // Viewers are built one per animation frame, and only when their pane nears the viewport:
+  // building every WebGL viewer of a page at once delays the first scene, and Chromium caps
+  // the number of live WebGL contexts.
+  var pending = [];
+  var scheduled = false;
+  function drain() {
+    scheduled = false;
+    var scene = pending.shift();
+    if (scene) mount(scene);
+    if (pending.length) schedule();
+  }
+  function schedule() {
+    if (!scheduled) {
+      scheduled = true;
+      requestAnimationFrame(drain);
+    }
+  }
+  function enqueue(scene) {
+    pending.push(scene);
+    schedule();
+  }
+  var observer = null;
+  var byId = {};
+  if ("IntersectionObserver" in window) {
+    observer = new IntersectionObserver(function (entries) {
+      entries.forEach(function (e) {
+        if (e.isIntersecting && byId[e.target.id]) {
+          observer.unobserve(e.target);
+          enqueue(byId[e.target.id]);
+          delete byId[e.target.id];
+        }
+      });
+    }, { rootMargin: "300px 0px" });
+  }
+  function add(scene) {
+    var pane = document.getElementById(scene.id);
+    if (!pane) {
+      console.error("meshcat-scenes.js: no element #" + scene.id);
+    } else if (observer) {
+      byId[scene.id] = scene;
+      observer.observe(pane);
+    } else {
+      enqueue(scene);
+    }
+  }
+
   function start() {
     if (typeof MeshCat === "undefined") {
       console.error("meshcat-scenes.js: the MeshCat viewer bundle is not loaded");
       return;
     }
-    queue.forEach(mount);
-    // Scenes registered after start-up (there are none in a static page, but be safe).
+    queue.forEach(add);
+    // Scenes registered after start-up (none in a static page, but be safe).
     queue.push = function (scene) {
       Array.prototype.push.call(queue, scene);
-      mount(scene);
+      add(scene);
       return queue.length;
     };
   }

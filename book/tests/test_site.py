@@ -133,7 +133,7 @@ def test_chapter_from_file_url(site, browser, screenshots):
 
 
 def test_first_scene_is_visible_within_two_seconds(site, server, browser):
-    """From navigation start to the first scene's canvas drawn, for every chapter.
+    """From navigation start to the first scene's canvas drawn (scrolled to), every chapter.
 
     One warm-up visit first: a reader reaches a chapter from another page, with the 853 KB
     viewer bundle already in the browser cache (the machine is also shared with other jobs).
@@ -154,6 +154,8 @@ def test_first_scene_is_visible_within_two_seconds(site, server, browser):
             url = server + chapter.relative_to(site).as_posix()
             t0 = time.monotonic()
             page.goto(url, wait_until="commit")
+            # Scenes mount when they near the viewport: scroll to the first, as a reader would.
+            page.locator(".meshcat-pane").first.scroll_into_view_if_needed(timeout=10_000)
             page.wait_for_function(ready, timeout=10_000, polling=20)
             page.evaluate("() => new Promise(r => requestAnimationFrame(() => r()))")
             times[chapter.name] = round(time.monotonic() - t0, 2)
