@@ -28,10 +28,14 @@ def is_symbolic(*values: Any) -> bool:
 
 
 def finite_scalar(name: str, value: Any) -> Any:
-    """Return ``value`` as a float, or unchanged if symbolic; reject NaN, inf and non-numbers.
+    """Return ``value`` as a float (or a float array for an array), unchanged if symbolic.
+
+    NaN, inf and non-numbers are rejected, so are arrays holding any of them.
 
     >>> finite_scalar("n_bg", 10.88)
     10.88
+    >>> finite_scalar("n_r", np.array([50, 100]))
+    array([ 50., 100.])
     >>> finite_scalar("n_bg", float("nan"))
     Traceback (most recent call last):
     ...
@@ -39,6 +43,8 @@ def finite_scalar(name: str, value: Any) -> Any:
     """
     if is_symbolic(value):
         return value
+    if isinstance(value, np.ndarray) and value.ndim > 0:
+        return finite_array(name, value)
     try:
         number = float(value)
     except (TypeError, ValueError):
@@ -62,6 +68,10 @@ def positive_scalar(name: str, value: Any) -> Any:
     if is_symbolic(value):
         if value.is_positive is False:
             raise ValueError(f"{name} must be positive, got {value}")
+        return value
+    if isinstance(value, np.ndarray):
+        if np.any(value <= 0):
+            raise ValueError(f"{name} must be positive, got {value[value <= 0][0]} in {name}")
         return value
     if value <= 0:
         raise ValueError(f"{name} must be positive, got {value}")

@@ -10,13 +10,15 @@ side, the motor torque needed for a link acceleration ``a`` is
 which is smallest, for a given ``a``, at ``n_r* = sqrt(J_l / J_m)`` (inertia matching).
 
 SI units throughout: kg m^2, N m, rad/s^2. Radii only enter as a ratio, so any one unit works.
-Every function takes floats or sympy expressions (then returns a sympy expression).
+Every function takes floats, numpy arrays (for curves, element-wise) or sympy expressions
+(then returns a sympy expression).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import sympy
 
 from solutions._validate import finite_scalar, is_symbolic, positive_scalar
@@ -29,7 +31,9 @@ EXAM_ROUNDED_SPUR_RATIO = 9.87
 
 
 def _sqrt(x: Any) -> Any:
-    return sympy.sqrt(x) if is_symbolic(x) else float(x) ** 0.5
+    if is_symbolic(x):
+        return sympy.sqrt(x)
+    return np.sqrt(x) if isinstance(x, np.ndarray) else float(x) ** 0.5
 
 
 def spur_gear_ratio(r_in: Any, r_out: Any) -> Any:
@@ -83,6 +87,8 @@ def motor_torque(ddtheta_l: Any, J_m: Any, J_l: Any, n_r: Any) -> Any:
     a*(J_l + J_m*n_r**2)/n_r
     >>> round(motor_torque(6.9845, 2e-4, 2.3061, 107.38), 4)
     0.3
+    >>> motor_torque(1.0, 2e-4, 2.3061, np.array([50.0, 107.38, 200.0])).round(4)
+    array([0.0561, 0.043 , 0.0515])
     """
     a = finite_scalar("ddtheta_l", ddtheta_l)
     n = positive_scalar("n_r", n_r)

@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 import sympy
 
@@ -60,6 +61,13 @@ def test_numeric_torque_is_smallest_at_the_optimal_ratio(n_r):
     assert tr.motor_torque(accel, J_m, J_l, n_r) == pytest.approx(0.3)
 
 
+def test_arrays_evaluate_element_wise():
+    n = np.linspace(20.0, 400.0, 9)
+    torques = tr.motor_torque(1.0, 2e-4, 2.3061, n)
+    assert torques.shape == n.shape
+    np.testing.assert_allclose(torques, [tr.motor_torque(1.0, 2e-4, 2.3061, v) for v in n])
+
+
 @pytest.mark.parametrize(
     ("call", "message"),
     [
@@ -70,6 +78,8 @@ def test_numeric_torque_is_smallest_at_the_optimal_ratio(n_r):
         (lambda: tr.optimal_reduction_ratio(2e-4, -1.0), "J_l must be positive"),
         (lambda: tr.max_link_acceleration("lots", 2e-4, 100.0), "tau_m must be a number"),
         (lambda: tr.motor_torque(1.0, 2e-4, 1.0, 0.0), "n_r must be positive"),
+        (lambda: tr.motor_torque(1.0, 2e-4, 1.0, np.array([10.0, 0.0])), "n_r must be positive"),
+        (lambda: tr.link_acceleration(0.3, 2e-4, 1.0, np.array([10.0, np.nan])), "n_r must"),
     ],
 )
 def test_bad_input_names_the_problem(call, message):
