@@ -57,8 +57,11 @@ def canvas_stats(png: bytes) -> dict:
     }
 
 
-def visit(browser, url: str, screenshot: Path | None = None) -> Visit:
-    """Open ``url``, wait for MathJax and every scene, collect what the checks need."""
+def visit(browser, url: str, screenshot: Path | None = None, lands_on: str | None = None) -> Visit:
+    """Open ``url``, wait for MathJax and every scene, collect what the checks need.
+
+    ``lands_on``: the URL a redirecting page must end on (waited for before any check).
+    """
     v = Visit(url)
     page = browser.new_page(viewport=VIEWPORT)
     page.on("console", lambda m: m.type == "error" and v.console_errors.append(m.text))
@@ -66,8 +69,19 @@ def visit(browser, url: str, screenshot: Path | None = None) -> Visit:
     page.on("request", lambda r: v.requests.append(r.url))
     page.on("requestfailed", lambda r: v.failed.append(f"{r.url} ({r.failure})"))
     page.on("response", lambda r: r.status >= 400 and v.failed.append(f"{r.url} ({r.status})"))
+
+    def new_document(frame):
+        # index.html is a meta-refresh redirect: what its abandoned document did (loads it
+        # aborted) is not the final page's fault. The final page is checked in full.
+        if frame == page.main_frame:
+            v.failed.clear()
+            v.console_errors.clear()
+
+    page.on("framenavigated", new_document)
     try:
         page.goto(url, wait_until="load")
+        if lands_on is not None:
+            page.wait_for_url(lands_on, wait_until="load", timeout=10_000)
         v.math_elements = page.locator(".math").count()
         if page.evaluate("() => !!document.querySelector('script[src*=\"mathjax\"]')"):
             page.wait_for_function("() => window.MathJax && MathJax.startup && "
@@ -118,7 +132,12 @@ def scene_count(page_file: Path) -> int:
 @pytest.mark.parametrize("page", PAGES)
 def test_page_over_http(page, site, server, browser, screenshots):
     shot = screenshots / (page.replace("/", "__").removesuffix(".html") + ".png")
-    v = visit(browser, server + page, screenshot=shot)
+    refresh = _soup(site / page).find("meta", attrs={"http-equiv": re.compile("refresh", re.I)})
+    lands_on = None
+    if refresh is not None:  # index.html redirects to the intro
+        target = refresh["content"].split("url=", 1)[1].strip()
+        lands_on = server + (Path(page).parent / target).as_posix().removeprefix("./")
+    v = visit(browser, server + page, screenshot=shot, lands_on=lands_on)
     assert_clean(v, server)
     assert len(v.canvases) == scene_count(site / page)
 
