@@ -234,13 +234,21 @@ class Course:
             self._write_student_release(assignment, self.stored_variant(assignment, student))
         return master
 
-    def _write_student_release(self, assignment: str, variant: dict[str, Any]) -> Path:
+    def _write_student_release(self, assignment: str, variant: dict[str, Any]) -> list[Path]:
         master = notebooks.read(self.release_path(assignment))
         nb = notebooks.personalize(master, variant)
-        return notebooks.write(nb, self.release_path(assignment, variant["student"]))
+        path = notebooks.write(nb, self.release_path(assignment, variant["student"]))
+        if assignment != "puma_dh":
+            return [path]
+        from .scene import SCENE_FILE, configuration_html
+
+        page = path.parent / SCENE_FILE  # the interactive 3D view of their configuration
+        page.write_text(configuration_html(variant["params"]["q_shown"]))
+        return [path, page]
 
     def release(self, assignment: str, students: list[str]) -> list[Path]:
-        """Store each student's variant (if new) and write their release notebook."""
+        """Store each student's variant (if new) and write their release notebook (and, for
+        puma_dh, the 3D scene of their configuration beside it); returns the paths written."""
         self.ensure_master(assignment)
         written = []
         with self.gradebook() as gb:
@@ -249,7 +257,7 @@ class Course:
                 if not released:
                     write_json(self.variant_path(assignment, student), variant)
                 gb.update_or_create_student(student)
-                written.append(self._write_student_release(assignment, variant))
+                written += self._write_student_release(assignment, variant)
         return written
 
     def student_template(self, assignment: str, student: str) -> Any:

@@ -39,6 +39,8 @@ def rows(course: Course) -> list[dict[str, str]]:
                     status = "not graded" if submitted else "not submitted"
                 elif result["status"] == "not_on_roster":
                     status = "not on roster"
+                elif result["status"] == "error" and not result.get("recorded"):
+                    status = f"error: {result['message']}"[:200]
                 elif not result.get("recorded"):
                     status = "not recorded (grading was interrupted: run grade again)"
                 elif result["status"] == "graded":

@@ -66,6 +66,9 @@ def _zero_parts(assignment: str, why: str) -> list[PartResult]:
 def prepare(course: Course, assignment: str, student: str, rng: np.random.Generator) -> Job:
     """Read the submission and rebuild it onto the student's own release template."""
     job = Job(student)
+    if not course.submission_path(assignment, student).exists():
+        job.status, job.message = "not_submitted", f"{student} has no submission of {assignment}"
+        return job
     job.variant = course.stored_variant(assignment, student)
     if job.variant is None:
         job.status, job.message = "not_on_roster", (
@@ -201,6 +204,10 @@ def grade(
     records: dict[str, dict] = {}
 
     def finish(job: Job, run: RunResult | None) -> None:
+        if job.status == "not_submitted":  # nothing to grade, nothing stored
+            records[job.student] = {"student": job.student, "status": job.status,
+                                    "message": job.message, "parts": []}
+            return
         record = evaluate(job, run)
         if job.variant is None:
             record["assignment"] = assignment
@@ -209,8 +216,13 @@ def grade(
             path = course.results_path(assignment, job.student)
             write_json(path, record)
             started = time.perf_counter()
-            record_in_gradebook(course, assignment, job, record)
-            record["recorded"] = True
+            try:
+                record_in_gradebook(course, assignment, job, record)
+            except Exception as exc:  # noqa: BLE001 - named in export; the batch goes on
+                record["status"] = "error"
+                record["message"] = f"recording in the gradebook failed: {exc}"[:500]
+            else:
+                record["recorded"] = True
             record["record_seconds"] = round(time.perf_counter() - started, 3)
             write_json(path, record)
         records[job.student] = record

@@ -15,6 +15,8 @@ import numpy as np
 from solutions import dh
 
 ATTACHMENT = "configuration.png"
+#: The interactive 3D scene written beside each student's puma_dh notebook.
+SCENE_FILE = "configuration.html"
 SCENE_CELL = "scene"
 
 
@@ -63,3 +65,29 @@ def attach_configuration(nb, q: Sequence[float]) -> None:
             cell["attachments"] = {ATTACHMENT: {"image/png": png}}
             return
     raise KeyError("the puma_dh notebook has no scene cell")
+
+
+def configuration_html(q: Sequence[float]) -> str:
+    """A standalone HTML page with the interactive 3D scene (meshcat, no network, ~1 MB).
+
+    >>> page = configuration_html(dh.PUMA560_SHOWN_Q)
+    >>> page.startswith("<!DOCTYPE html>"), "http://" in page.split("<iframe")[0]
+    (True, False)
+    """
+    import html as html_lib
+
+    from solutions import scene
+
+    table = dh.puma560_exam_table(**dh.PUMA560_DIMENSIONS)
+    frames = [np.asarray(T, dtype=float) for T in dh.link_frames(table, list(q))]
+    vis = scene.new_scene(camera=(1.2, -1.6, 1.0), target=(0.0, 0.0, 0.2), grid=3.0)
+    for i, T in enumerate(frames):
+        scene.draw_frame(vis[f"frames/{i}"], T, length=0.12, label=str(i))
+    for i in range(len(frames) - 1):
+        p0, p1 = frames[i][:3, 3], frames[i + 1][:3, 3]
+        if np.linalg.norm(p1 - p0) > 1e-6:
+            scene.draw_link(vis[f"links/{i}"], p0, p1, radius=0.015)
+    caption = "Your Puma 560 configuration: frames 0..6 (x red, y green, z blue). Drag to turn."
+    fragment = scene.scene_html(vis, height=600, caption=caption, standalone=True)
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<title>{html_lib.escape(caption)}</title></head><body>{fragment}</body></html>\n")

@@ -202,3 +202,11 @@ def test_student_kernel_cannot_use_the_solvers(tmp_path):
     assert record["parts"][0]["points"] == 0
     assert any("ModuleNotFoundError" in c["message"] or "No module" in c["message"]
                for c in record["cells"])
+
+
+def test_grade_a_student_without_submission(graded_course, capsys):
+    course, _ = graded_course
+    code, out, _ = _cli(capsys, "--course", course.root, "grade", "cartesian_ik", "--student",
+                        "late")
+    assert code == 0 and "late\t0/0\tnot_submitted" in out
+    assert not course.results_path("cartesian_ik", "late").exists()
