@@ -91,6 +91,7 @@ def test_grades_in_the_gradebook(graded_course):
             assert gb.find_submission(a, "wrong").score == full - WRONG_LOSS[a]
             assert gb.find_submission(a, "untouched").score == 0
             assert records[a]["honest"]["sha256"]
+    assert records["workspace_3r"]["honest"]["plot_png"]  # the figure goes to the feedback
     assert records["transmission"]["broken"]["status"] == "unreadable"
     assert records["transmission"]["other"]["status"] == "no_answers"
 
