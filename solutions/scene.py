@@ -265,7 +265,7 @@ def new_scene(
     -------
     >>> vis = new_scene(camera=(3, 0, 1), target=(0, 0, 0))
     >>> isinstance(vis.window, SceneRecorder), len(vis.window.commands())
-    (True, 7)
+    (True, 8)
     >>> new_scene(grid=-1)
     Traceback (most recent call last):
     ...
@@ -290,23 +290,36 @@ def new_scene(
 def set_camera(vis: meshcat.Visualizer, position: Sequence[float], target: Sequence[float]) -> None:
     """Place the camera at ``position`` looking at (and orbiting around) ``target``.
 
-    meshcat's camera sits in a frame rotated by +90 deg about x, and orbits the origin of
-    ``/Cameras/default``: move that origin to the target and express the offset in the rotated
-    frame, where world (x, y, z) reads (x, z, -y).
+    meshcat 0.3.2's orbit controls always aim at the viewer's world origin: three.js
+    ``OrbitControls.target`` stays (0, 0, 0) and no meshcat command sets it, so moving
+    ``/Cameras/default`` only moves the eye, never the point it looks at. The scene is moved
+    instead, by ``-target``: the ``/meshcat`` root (everything drawn under ``vis``) through its
+    transform and the ground grid through its ``position`` property (which keeps the grid's
+    own rotation and the scale :func:`new_scene` gave it). The camera then sits at
+    ``position - target`` from the origin, in meshcat's camera frame (rotated by +90 deg about
+    x, where world (x, y, z) reads (x, z, -y)). The same commands work in the site, in the
+    standalone viewer and on a meshcat server.
+
+    So the ``/meshcat`` root's transform belongs to the camera: draw and animate below it
+    (``vis["robot"]``...), never ``vis.set_transform`` the root itself. Calling
+    :func:`set_camera` again replaces the previous view.
 
     Example
     -------
     >>> vis = new_scene()
     >>> set_camera(vis, (1, -1, 1.5), (0, 0, 0.5))
-    >>> cmds = map(umsgpack.unpackb, vis.window.commands())
-    >>> [c["value"] for c in cmds if c.get("property") == "position"]
-    [[1, 1, 1]]
+    >>> cmds = list(map(umsgpack.unpackb, vis.window.commands()))
+    >>> [c["value"] for c in cmds if c.get("property") == "position"]  # grid, camera
+    [[0, 0, -0.5], [1, 1, 1]]
+    >>> [c["matrix"][12:15] for c in cmds if c["path"] == "/meshcat"]  # the root's shift
+    [[0, 0, -0.5]]
     """
     p, t = _point(position, "position"), _point(target, "target")
     d = p - t
     if np.linalg.norm(d) == 0:
         raise ValueError("camera position and target coincide")
-    vis["/Cameras/default"].set_transform(_translation(t))
+    vis["/meshcat"].set_transform(_translation(-t))
+    vis["/Grid"].set_property("position", (-t).tolist())
     vis["/Cameras/default/rotated/<object>"].set_property("position", [d[0], d[2], -d[1]])
 
 

@@ -41,7 +41,6 @@ from solutions.figures.puma_dh import (
     draw_rod,
     joint_motion,
     joint_path,
-    look_at,
     place_chain,
 )
 from solutions.transforms import check_rotation, homogeneous, rot_z, wrap_angle
@@ -215,12 +214,12 @@ def cartesian_scene(
     d_tcp = float(d_tcp)
     table = ck.cartesian_3p3r_table(d_tcp)
     w = dh.link_frames(table, qs[0])[3][:3, 3]
-    vis = scene.new_scene(grid=OVERVIEW_GRID)
     if view == "wrist":
         s = d_tcp / 0.15
-        look_at(vis, w + s * np.array([0.3, -0.72, 0.22]), w + s * np.array([-0.05, 0, -0.07]))
+        camera, aim = w + s * np.array([0.3, -0.72, 0.22]), w + s * np.array([-0.05, 0, -0.07])
     else:
-        look_at(vis, (w[0] + 3.0, w[1] - 6.0, w[2] + 3.5), (w[0] / 2, w[1] / 2, w[2] / 2))
+        camera, aim = (w[0] + 3.0, w[1] - 6.0, w[2] + 3.5), (w[0] / 2, w[1] / 2, w[2] / 2)
+    vis = scene.new_scene(camera=camera, target=aim, grid=OVERVIEW_GRID)
     _robot(vis, qs[0], d_tcp, _ROOT, 1.0, frames)
     _draw_gantry(vis, qs[0], table)
     for k, q in enumerate(qs[1:], start=1):

@@ -48,7 +48,6 @@ __all__ = [
     "angle_text",
     "draw_compact_frame",
     "draw_rod",
-    "look_at",
 ]
 
 #: Shoulder height above the floor (m), for drawing only: the exam's frame 0 is at the shoulder.
@@ -192,30 +191,6 @@ def draw_compact_frame(vis_path, length: float, index: str | None = None,
         h = max(0.16 * length, 0.028) if label_height is None else label_height
         scene.draw_label(vis_path["lx"], f"x{index}", (length + 0.6 * h, 0, 0), height=h)
         scene.draw_label(vis_path["lz"], f"z{index}", (0, 0, length + 0.6 * h), height=h)
-
-
-def look_at(vis: meshcat.Visualizer, camera: Sequence[float], target: Sequence[float]) -> None:
-    """Point the camera at ``target`` (world, m) from ``camera``, and orbit around it.
-
-    meshcat 0.3.2's orbit controls always aim at the viewer's world origin (three.js
-    ``lookAt`` takes world coordinates), whatever ``/Cameras/default`` is moved to. So the
-    scene is moved instead: the ``/meshcat`` root and the ground grid are shifted by
-    ``-target`` (the grid through its ``position`` property, which keeps the rotation and
-    scale the viewer and :func:`solutions.scene.new_scene` gave it), and the camera sits at
-    ``camera - target`` from the origin.
-
-    >>> vis = scene.new_scene()
-    >>> look_at(vis, (2, 0, 1), (0, 0, 1))
-    >>> vis.window.tree["meshcat"].transform is not None
-    True
-    """
-    t = np.asarray(target, dtype=float)
-    c = np.asarray(camera, dtype=float)
-    if t.shape != (3,) or c.shape != (3,) or np.allclose(c, t):
-        raise ValueError("camera and target must be two distinct 3-vectors")
-    vis.set_transform(_translation(-t))
-    vis["/Grid"].set_property("position", (-t).tolist())
-    scene.set_camera(vis, c - t, (0.0, 0.0, 0.0))
 
 
 def _dimension(vis_path, p0, p1, offset, text: str, scale: float) -> None:
@@ -370,8 +345,7 @@ def puma560_scene(
     if camera is None or target is None:
         target = (0.0, 1.05 * s, pedestal - 0.1 * s)
         camera = (2.6 * s, -0.9 * s, pedestal + 1.3 * s)
-    vis = scene.new_scene()
-    look_at(vis, camera, target)
+    vis = scene.new_scene(camera=camera, target=target)
     vis[chain_path(0)].set_transform(_translation((0, 0, pedestal)))
     place_chain(vis, table, values)
     _draw_bodies(vis, dims, pedestal)

@@ -317,7 +317,7 @@ def workspace_scene(
     centres = [0.0]
     for prev, R in zip(radii, radii[1:], strict=False):
         centres.append(centres[-1] + prev + spacing + R)
-    # Centre the row on the world origin: the viewer orbits (and looks at) the origin.
+    # Centre the row on the world origin, where the camera looks.
     mid = (centres[0] - radii[0] + centres[-1] + radii[-1]) / 2
     centres = [c - mid for c in centres]
     width = centres[-1] + radii[-1] - (centres[0] - radii[0])

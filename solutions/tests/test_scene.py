@@ -51,8 +51,8 @@ def test_delete_prunes_subtree_and_root_delete_clears_everything():
 def test_last_property_value_wins():
     vis = scene.new_scene(grid=None)
     vis["/Grid"].set_property("visible", True)
-    props = [c for c in decoded(vis) if c["path"] == "/Grid"]
-    assert [(c["property"], c["value"]) for c in props] == [("visible", True)]
+    props = [c for c in decoded(vis) if c["path"] == "/Grid" and c["property"] == "visible"]
+    assert [c["value"] for c in props] == [True]
 
 
 def test_unrecordable_command_is_a_clear_error():
@@ -229,3 +229,109 @@ def test_a_seven_frame_robot_scene_stays_under_the_page_budget():
 def test_recording_is_deterministic_apart_from_the_fragment_counter():
     a, b = puma_like_scene(), puma_like_scene()
     assert a.window.commands() == b.window.commands()
+
+
+# ---------------------------------------------------------------------------- camera
+
+CAMERA = "/Cameras/default/rotated/<object>"
+
+
+def camera_view(vis):
+    """(eye, aim) in the coordinates drawn under ``vis``, from the recorded commands.
+
+    The viewer's orbit controls look at the viewer's origin; the ``/meshcat`` root maps drawn
+    coordinates into the viewer's, so the aim is the drawn point the root sends to the origin.
+    """
+    cmds = decoded(vis)
+    assert not [c for c in cmds if c["path"] == "/Cameras/default"], (
+        "/Cameras/default must stay at the origin: the controls orbit the origin")
+    root = matrix(by_path(vis, "/meshcat", "set_transform"))
+    x, z, minus_y = [c for c in cmds if c["path"] == CAMERA and c.get("property") == "position"][
+        0]["value"]
+    inv = np.linalg.inv(root)
+    eye = (inv @ np.array([x, -minus_y, z, 1.0]))[:3]
+    aim = (inv @ np.array([0, 0, 0, 1.0]))[:3]
+    return eye, aim
+
+
+@pytest.mark.parametrize(
+    "position, target",
+    [((1.6, -2.0, 1.3), (0.0, 0.0, 0.4)), ((3, 1, 2), (0.7, 0.4, 0.9)), ((0, -1, 0), (0, 0, 0))],
+)
+def test_camera_looks_at_its_target_once(position, target):
+    vis = scene.new_scene(camera=position, target=target)
+    eye, aim = camera_view(vis)
+    np.testing.assert_allclose(eye, position, atol=1e-4)
+    np.testing.assert_allclose(aim, target, atol=1e-4)
+    grid = [c for c in decoded(vis) if c["path"] == "/Grid" and c["property"] == "position"]
+    np.testing.assert_allclose(grid[0]["value"], -np.asarray(target, float), atol=1e-4)
+
+
+def test_set_camera_again_replaces_the_view_instead_of_adding_to_it():
+    vis = scene.new_scene(camera=(2, 0, 1), target=(0.5, 0.5, 0.5))
+    scene.set_camera(vis, (1, -3, 2), (0.2, 0.1, 0.3))
+    eye, aim = camera_view(vis)
+    np.testing.assert_allclose(eye, (1, -3, 2), atol=1e-4)
+    np.testing.assert_allclose(aim, (0.2, 0.1, 0.3), atol=1e-4)
+
+
+def _red_centroid(png: bytes) -> tuple[float, float]:
+    import io
+
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)
+    red = (img[..., 0] > 150) & (img[..., 1] < 90) & (img[..., 2] < 90)
+    assert red.sum() > 50, "the red box at the target is not on the canvas at all"
+    ys, xs = np.nonzero(red)
+    return xs.mean() / img.shape[1], ys.mean() / img.shape[0]
+
+
+@pytest.mark.browser
+def test_box_at_the_target_is_drawn_at_the_canvas_centre_even_after_orbiting(tmp_path):
+    """The real viewer, in headless Chromium: what set_camera aims at is what the reader sees.
+
+    A red box at a target far from the origin (a blue one marks the origin) must land at the
+    centre of the canvas, and stay there when the reader drags the view round.
+    """
+    import shutil
+
+    from playwright.sync_api import sync_playwright
+
+    target = (0.9, 0.6, 0.7)
+    vis = scene.new_scene(camera=(2.4, -1.2, 1.6), target=target, grid=2.0)
+    T = np.eye(4)
+    T[:3, 3] = target
+    scene.draw_box(vis["target"], (0.08, 0.08, 0.08), T, color=0xFF0000)
+    scene.draw_box(vis["origin"], (0.08, 0.08, 0.08), color=0x0000FF)
+    page_file = tmp_path / "scene.html"
+    page_file.write_text("<!DOCTYPE html><html><body style='margin:0'>"
+                         + scene.scene_html(vis, height=400, standalone=True) + "</body></html>",
+                         encoding="utf-8")
+    chromium = shutil.which("chromium")
+    assert chromium, "Debian chromium is not installed (apt-get install chromium)"
+    args = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader"]
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=args)
+        try:
+            page = browser.new_page(viewport={"width": 600, "height": 400})
+            page.goto(page_file.as_uri(), wait_until="load")
+            frame = page.frame_locator("iframe")
+            canvas = frame.locator("canvas")
+            canvas.wait_for(timeout=10_000)
+            page.wait_for_timeout(500)
+            centres = [_red_centroid(canvas.screenshot())]
+            box = canvas.bounding_box()
+            x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+            page.mouse.move(x, y)
+            page.mouse.down()
+            page.mouse.move(x + 120, y + 40, steps=8)
+            page.mouse.up()
+            page.wait_for_timeout(500)
+            centres.append(_red_centroid(canvas.screenshot()))
+        finally:
+            browser.close()
+    for when, (cx, cy) in zip(("initially", "after orbiting"), centres, strict=True):
+        assert abs(cx - 0.5) < 0.03 and abs(cy - 0.5) < 0.03, (
+            f"{when} the box at the target is drawn at ({cx:.2f}, {cy:.2f}) of the canvas, "
+            "not at its centre")
