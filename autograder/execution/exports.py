@@ -28,7 +28,9 @@ import json
 from typing import Any
 
 # Runs inside the kernel, defined in the export's own cell. numpy values are the usual answer
-# types, so they are turned into lists/scalars; anything else that is not JSON is refused.
+# types, so they are turned into lists/scalars; anything else that is not JSON is refused. A
+# value over the limit is refused there too, so that an honest huge answer gets a clear error
+# instead of a reply too large for the grader's sockets (the grader checks the size again).
 _DUMP = """
 def __ag_dump_{nonce}(value):
     import json
@@ -36,7 +38,10 @@ def __ag_dump_{nonce}(value):
         if type(o).__module__ == "numpy" and hasattr(o, "tolist"):
             return o.tolist()
         raise TypeError(f"a {{type(o).__name__}} is not JSON-plain data")
-    return json.dumps(value, allow_nan=True, default=plain)
+    text = json.dumps(value, allow_nan=True, default=plain)
+    if {limit} and len(text.encode("utf-8", "replace")) > {limit}:
+        raise ValueError("the value is larger than {limit} bytes of JSON")
+    return text
 """
 
 
@@ -48,8 +53,11 @@ def check_source(name: str, source: str) -> None:
         raise ValueError(f"export {name!r}: {exc}") from None
 
 
-def export_request(source: str, *, nonce: str) -> tuple[str, str]:
-    """The cell code and the user expression that return ``source``'s value as JSON text."""
+def export_request(source: str, *, nonce: str, limit: int = 0) -> tuple[str, str]:
+    """The cell code and the user expression that return ``source``'s value as JSON text.
+
+    ``limit`` (bytes of JSON, 0 for none) makes the kernel refuse a larger value itself.
+    """
     if not isinstance(source, str):
         raise ValueError(f"an export's source must be a string, got {type(source).__name__}")
     try:
@@ -64,7 +72,9 @@ def export_request(source: str, *, nonce: str) -> tuple[str, str]:
     assert isinstance(last, ast.Expr)
     target = ast.Name(id=f"__ag_value_{nonce}", ctx=ast.Store())
     tree.body[-1] = ast.Assign(targets=[target], value=last.value, lineno=last.lineno)
-    code = _DUMP.format(nonce=nonce) + ast.unparse(ast.fix_missing_locations(tree))
+    code = _DUMP.format(nonce=nonce, limit=int(limit)) + ast.unparse(
+        ast.fix_missing_locations(tree)
+    )
     return code, f"__ag_dump_{nonce}(__ag_value_{nonce})"
 
 

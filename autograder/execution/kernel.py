@@ -6,6 +6,12 @@ sandbox has no network at all), and the grader's sockets refuse oversized frames
 only a few messages, so a hostile kernel cannot make the grader hold more than a bounded
 amount of its output in memory.
 
+libzmq answers an oversized frame by closing that connection for good (a protocol error is
+never reconnected; measured): every later output or reply would be lost. So each socket has a
+monitor, and a channel that disconnects while the kernel lives is replaced by a fresh socket;
+:meth:`Kernel.recv` then reports ``("dropped", {"channel": ...})`` so the caller can say that a
+message was dropped.
+
 Examples
 --------
 >>> Kernel.frame_limit(Limits(output_bytes=200_000, export_bytes=1_000_000))
@@ -27,6 +33,7 @@ from typing import Any
 
 import zmq
 from jupyter_client.session import Session
+from zmq.utils.monitor import recv_monitor_message
 
 from .results import Limits
 from .sandbox import allocate_uid, kernel_argv, kernel_env, release_uid
@@ -45,6 +52,9 @@ class Kernel:
     Use as a context manager: leaving it kills every process the kernel started and removes
     its files.
     """
+
+    #: The interpreter that runs ipykernel (tests point it at a broken one).
+    python: str = sys.executable
 
     def __init__(self, limits: Limits, *, sandbox: bool) -> None:
         self.limits = limits
@@ -85,7 +95,7 @@ class Kernel:
             json.dump(info, f)
         os.chmod(conn, 0o644)
         cmd = [
-            sys.executable,
+            self.python,
             "-m",
             "ipykernel_launcher",
             "-f",
@@ -107,6 +117,8 @@ class Kernel:
             cmd, self.limits, sandbox=self.sandbox, uid=self.uid, ipc_dir=self.ipc_dir
         )
         self._connect(info)
+        # An interpreter that cannot be executed raises OSError here (unsandboxed) or makes
+        # prlimit exit at once with a message in the log (sandboxed); the caller says which.
         with open(self.log_path, "wb") as log:
             self.proc = subprocess.Popen(
                 argv,
@@ -128,14 +140,44 @@ class Kernel:
         self.ctx.setsockopt(zmq.LINGER, 0)
         self.ctx.setsockopt(zmq.RECONNECT_IVL, 20)
         base = f"ipc://{info['ip']}-"
-        self.shell = self.ctx.socket(zmq.DEALER)
-        self.shell.connect(base + str(info["shell_port"]))
-        self.iopub = self.ctx.socket(zmq.SUB)
-        self.iopub.setsockopt(zmq.SUBSCRIBE, b"")
-        self.iopub.connect(base + str(info["iopub_port"]))
+        self._urls = {
+            "shell": base + str(info["shell_port"]),
+            "iopub": base + str(info["iopub_port"]),
+        }
         self.poller = zmq.Poller()
-        self.poller.register(self.shell, zmq.POLLIN)
-        self.poller.register(self.iopub, zmq.POLLIN)
+        self._monitors: dict[Any, str] = {}
+        self.shell = self._socket("shell")
+        self.iopub = self._socket("iopub")
+        self.dropped = {"shell": 0, "iopub": 0}
+
+    def _socket(self, channel: str) -> Any:
+        """A connected socket for ``channel``, with a monitor watching for disconnections."""
+        assert self.ctx is not None
+        sock = self.ctx.socket(zmq.DEALER if channel == "shell" else zmq.SUB)
+        if channel == "iopub":
+            sock.setsockopt(zmq.SUBSCRIBE, b"")
+        monitor = sock.get_monitor_socket(zmq.EVENT_DISCONNECTED)
+        sock.connect(self._urls[channel])
+        self.poller.register(sock, zmq.POLLIN)
+        self.poller.register(monitor, zmq.POLLIN)
+        self._monitors[monitor] = channel
+        return sock
+
+    def _replace(self, channel: str, monitor: Any) -> None:
+        """Close a channel libzmq has given up on (oversized frame) and connect a new one."""
+        old = self.shell if channel == "shell" else self.iopub
+        for sock in (old, monitor):
+            self.poller.unregister(sock)
+        self._monitors.pop(monitor, None)
+        old.disable_monitor()
+        monitor.close(linger=0)
+        old.close(linger=0)
+        new = self._socket(channel)
+        if channel == "shell":
+            self.shell = new
+        else:
+            self.iopub = new
+        self.dropped[channel] += 1
 
     def lock_files(self) -> None:
         """Once the kernel has bound its sockets, its uid may no longer write in that directory.
@@ -258,7 +300,9 @@ class Kernel:
         """The next message from shell or iopub before ``deadline``, as (channel, message).
 
         Returns None at the deadline; raises KernelDied when the kernel process has ended.
-        Messages that fail the HMAC check or do not parse are dropped.
+        Messages that fail the HMAC check or do not parse are dropped. A channel whose
+        connection broke (an oversized frame, or the kernel dying) is reconnected and reported
+        as ``("dropped", {"channel": name})``.
         """
         while True:
             now = time.monotonic()
@@ -266,6 +310,12 @@ class Kernel:
                 return None
             timeout = min(_POLL_MS, max(1, int((deadline - now) * 1000)))
             ready = dict(self.poller.poll(timeout))
+            for monitor, channel in list(self._monitors.items()):
+                if monitor in ready:
+                    event = recv_monitor_message(monitor)
+                    if event.get("event") == zmq.EVENT_DISCONNECTED:
+                        self._replace(channel, monitor)
+                        return "dropped", {"channel": channel}
             for sock, name in ((self.shell, "shell"), (self.iopub, "iopub")):
                 if sock in ready:
                     frames = sock.recv_multipart(copy=True)

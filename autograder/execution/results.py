@@ -98,8 +98,13 @@ class RunResult:
     """The outcome of one notebook run, as plain data.
 
     ``status`` is ``"ok"`` when the kernel lived through every code cell and every export (cells
-    may still have failed: see ``cells``); otherwise it names why the run stopped early, and the
-    cells after that point are ``"not_run"``.
+    may still have failed: see ``cells``). Otherwise it names the first failure (``"timeout"``,
+    ``"dead_kernel"``, ``"limit"``, or ``"error"`` for a kernel that did not start or a fault of
+    the grader), and ``message`` holds that failure's sentence first ("cell 4 ran past 10 s"),
+    then any later ones and what became of the rest. After such a failure the run goes on in a
+    fresh kernel (``restarts`` counts them): the failing cell is marked ``"timeout"`` or
+    ``"error"`` with its sentence in its ``message``, and only cells that could not be reached
+    within the restart and time budget are ``"not_run"``.
     """
 
     status: str
@@ -109,3 +114,4 @@ class RunResult:
     export_errors: dict[str, str] = field(default_factory=dict)
     seconds: float = 0.0
     sandboxed: bool = True
+    restarts: int = 0

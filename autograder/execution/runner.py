@@ -5,6 +5,14 @@ the notebook, every wait has a wall-clock deadline (per cell and per notebook), 
 overstays is answered by killing the kernel, which no C-level loop or swallowed
 KeyboardInterrupt can resist. Cell metadata and tags are ignored on purpose.
 
+Recovery: when a cell times out, kills its kernel or hits a limit, the student keeps what came
+before. The run starts a fresh kernel, replays the cells that completed (same order, same
+limits; never a cell that caused a failure), marks the bad cell, skips it and goes on; the
+exports run at the end as usual. At most :data:`MAX_RESTARTS` restarts serve the cells, plus
+one for the exports, and the notebook's wall-clock limit covers everything, replays included,
+so no notebook can make grading take longer than ``notebook_timeout`` plus a few kill-and-reap
+waits of a few seconds each.
+
 Examples
 --------
 >>> import nbformat
@@ -32,6 +40,9 @@ from .results import CellOutcome, Limits, RunResult
 from .sandbox import SandboxUnavailable, sandbox_status
 
 DEFAULT_LIMITS = Limits()
+#: Fresh kernels a run may start to go on with the cells after a failure. The exports may use
+#: one more, so that a failing last cell still leaves a kernel to evaluate them in.
+MAX_RESTARTS = 3
 _IDLE_GRACE = 1.0  # after the reply, how long to wait for the last outputs on iopub
 
 
@@ -43,6 +54,7 @@ class _Exec:
     output: str = ""
     reply: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
+    lost_reply: bool = False  # the reply was over the frame cap and was dropped
 
 
 def _cells(nb: Any) -> list[tuple[int, str]]:
@@ -94,18 +106,30 @@ def _execute(
     )
     out = CappedText(limits.output_bytes)
     reply: dict[str, Any] | None = None
-    idle = False
+    idle = lost_reply = lost_output = False
     wait_until = deadline
+
+    def text() -> str:
+        note = f"(output over {Kernel.frame_limit(limits)} bytes dropped)"
+        return out.text() + (("\n" if out.text() else "") + note if lost_output else "")
+
     while reply is None or not idle:
         try:
             got = k.recv(wait_until)
-        except KernelDied:
+        except KernelDied:  # a dying kernel breaks its channels too: no note about dropping
             return _Exec("died", out.text(), seconds=time.monotonic() - start)
         if got is None:
             if reply is not None:  # iopub lost its idle (e.g. an oversized frame): reply counts
                 break
-            return _Exec("timeout", out.text(), seconds=time.monotonic() - start)
+            return _Exec("timeout", text(), seconds=time.monotonic() - start)
         channel, msg = got
+        if channel == "dropped":
+            if msg["channel"] == "iopub":
+                lost_output = True
+            elif reply is None:  # our reply was the oversized frame (a huge traceback?)
+                lost_reply, reply = True, {}
+                wait_until = min(deadline, time.monotonic() + _IDLE_GRACE)
+            continue
         if msg.get("parent_header", {}).get("msg_id") != msg_id:
             continue
         content = msg.get("content")
@@ -126,7 +150,7 @@ def _execute(
             idle = True
     assert reply is not None
     status = "ok" if reply.get("status") == "ok" else "error"
-    return _Exec(status, out.text(), reply, time.monotonic() - start)
+    return _Exec(status, text(), reply, time.monotonic() - start, lost_reply)
 
 
 def _wait_ready(k: Kernel, deadline: float) -> bool:
@@ -144,6 +168,8 @@ def _wait_ready(k: Kernel, deadline: float) -> bool:
                 return False
             continue
         channel, msg = got
+        if channel == "dropped":
+            continue
         if channel == "shell" and msg["header"].get("msg_type") == "kernel_info_reply":
             shell_ok = True
         elif channel == "iopub":
@@ -198,7 +224,7 @@ def run_notebook(
     ----------
     nb
         A notebook (``nbformat.NotebookNode`` or the same as plain dicts). Only code cells run;
-        their metadata and tags are ignored.
+        their metadata, tags and stored outputs are ignored, and so are other cells entirely.
     exports
         Name -> Python source whose last line is an expression; each runs after the cells as
         a cell of its own, with its own timeout, and its value comes back JSON-plain.
@@ -211,7 +237,10 @@ def run_notebook(
     Returns
     -------
     RunResult
-        Plain data; an error in one cell does not stop the later ones.
+        Plain data. An error in one cell does not stop the later ones; a timeout, a dead
+        kernel or a limit is survived by restarting (see the module's docstring), and
+        ``status``/``message`` name the first such failure. A fault of the grader itself comes
+        back as status ``"error"`` with a message naming it, never as an exception.
     """
     started = time.monotonic()
     if not isinstance(limits, Limits):
@@ -222,141 +251,272 @@ def run_notebook(
         works, why = sandbox_status()
         if not works:
             raise SandboxUnavailable(why)
-    with Kernel(limits, sandbox=sandbox) as k:
-        try:
-            return _run(k, cells, wanted, limits, started)
-        except SandboxUnavailable:
-            raise
-        except Exception as exc:  # a grader fault: say so as data, the batch goes on
-            return RunResult(
-                "error",
-                "the grader could not run the notebook: "
-                + one_line(f"{type(exc).__name__}: {exc}"),
-                _not_run(cells, 0),
-                {},
-                {name: "not evaluated: the run failed" for name in wanted},
-                time.monotonic() - started,
-                sandboxed=sandbox,
-            )
-
-
-def _run(
-    k: Kernel, cells: list[tuple[int, str]], wanted: dict[str, str], limits: Limits, started: float
-) -> RunResult:
-    nb_deadline = started + limits.notebook_timeout
-    outcomes: list[CellOutcome] = []
-    values: dict[str, Any] = {}
-    export_errors: dict[str, str] = {}
-
-    def result(status: str, message: str) -> RunResult:
-        return RunResult(
-            status,
-            message,
-            outcomes,
-            values,
-            export_errors,
-            time.monotonic() - started,
-            sandboxed=k.sandbox,
-        )
-
-    def skip_exports(reason: str) -> None:
-        for name in wanted:
-            if name not in values and name not in export_errors:
-                export_errors[name] = f"not evaluated: {reason}"
-
-    k.start()
+    run = _Run(cells, wanted, limits, sandbox, started)
     try:
-        ready = _wait_ready(k, min(nb_deadline, started + limits.start_timeout))
-    except KernelDied:
-        ready = False
-    if not ready:
-        log = one_line(k.log_tail())
-        k.kill()
-        if k.sandbox:
+        return run.go()
+    except SandboxUnavailable:
+        raise
+    except Exception as exc:  # a grader fault: say so as data, the batch goes on
+        return _grader_error(cells, wanted, exc, started, sandbox)
+    finally:
+        run.drop_kernel()
+
+
+def _grader_error(
+    cells: list[tuple[int, str]],
+    wanted: Mapping[str, str],
+    exc: BaseException,
+    started: float,
+    sandbox: bool,
+) -> RunResult:
+    return RunResult(
+        "error",
+        "the grader could not run the notebook: " + one_line(f"{type(exc).__name__}: {exc}"),
+        _not_run(cells, 0),
+        {},
+        {name: "not evaluated: the run failed" for name in wanted},
+        time.monotonic() - started,
+        sandboxed=sandbox,
+    )
+
+
+class _Run:
+    """One notebook run: its kernels (one at a time), the outcomes so far and the failures."""
+
+    def __init__(
+        self,
+        cells: list[tuple[int, str]],
+        wanted: dict[str, str],
+        limits: Limits,
+        sandbox: bool,
+        started: float,
+    ) -> None:
+        self.cells, self.wanted, self.limits, self.sandbox = cells, wanted, limits, sandbox
+        self.started = started
+        self.deadline = started + limits.notebook_timeout
+        self.k: Kernel | None = None
+        self.kernels = 0  # started so far; restarts = kernels - 1
+        self.cell_names: dict[int, int] = {}  # this kernel's execution count -> cell index
+        self.outcomes: dict[int, CellOutcome] = {}
+        self.done: list[tuple[int, str]] = []  # cells that completed: what a replay runs
+        self.failures: list[tuple[str, str]] = []  # (run status, sentence), in order
+        self.stop = ""  # set when no kernel may start any more, and why
+        self.values: dict[str, Any] = {}
+        self.export_errors: dict[str, str] = {}
+
+    # -- kernels ----------------------------------------------------------------------------
+    def drop_kernel(self) -> None:
+        if self.k is not None:
+            k, self.k = self.k, None
+            k.close()
+
+    def kernel(self, *, for_exports: bool) -> Kernel | None:
+        """The live kernel, or a fresh one with the completed cells replayed (None: no more)."""
+        while self.k is None:
+            if self.stop:
+                return None
+            restarts = self.kernels - 1
+            if restarts >= MAX_RESTARTS + (1 if for_exports else 0):
+                if not for_exports:
+                    return None  # the exports may still have their own restart
+                self.stop = f"the kernel was restarted {restarts} times, the most allowed"
+                return None
+            if time.monotonic() >= self.deadline:
+                self.stop = f"the notebook ran past {self.limits.notebook_timeout:g} s"
+                return None
+            self.k = self._start()
+            if self.k is not None:
+                self._replay()
+        return self.k
+
+    def _start(self) -> Kernel | None:
+        first = self.kernels == 0
+        self.kernels += 1
+        k = Kernel(self.limits, sandbox=self.sandbox)
+        try:
+            k.start()
+            limit = min(self.deadline, time.monotonic() + self.limits.start_timeout)
+            ready = _wait_ready(k, limit)
+            problem = ""
+        except KernelDied:
+            ready, problem = False, ""
+        except OSError as exc:  # the interpreter cannot be executed at all
+            ready, problem = False, one_line(f"{exc.strerror or exc}: {exc.filename or ''}")
+        if ready:
+            k.lock_files()
+            self.cell_names = {}
+            return k
+        log = problem or one_line(k.log_tail())
+        if not problem and k.proc is not None and k.proc.poll() is not None:
+            log = f"it exited with code {k.proc.returncode}" + (f": {log}" if log else "")
+        k.close()
+        if self.sandbox:
             works, why = sandbox_status()
             if not works:
                 raise SandboxUnavailable(why)
-        outcomes.extend(_not_run(cells, 0))
-        reason = "the kernel did not start" + (f": {log}" if log else "")
-        skip_exports(reason)
-        return result("error", reason)
-    k.lock_files()
-
-    cell_names: dict[int, int] = {}  # IPython's execution count -> our cell index
-    for pos, (index, source) in enumerate(cells):
-        if not source.strip():
-            outcomes.append(CellOutcome(index, "ok"))
-            continue
-        now = time.monotonic()
-        cell_deadline = min(now + limits.cell_timeout, nb_deadline)
-        ex = _execute(k, source, cell_deadline, limits)
-        cell = CellOutcome(index, ex.status, output=ex.output, seconds=ex.seconds)
-        outcomes.append(cell)
-        count = ex.reply.get("execution_count")
-        if isinstance(count, int):
-            cell_names[count] = index
-        if ex.status == "error":
-            cell.message = _error_message(index, ex.reply, limits)
-            cell.traceback = student_traceback(ex.reply.get("traceback"), cell_names)
-            continue
-        if ex.status == "ok":
-            continue
-        k.kill()
-        rest = len(cells) - pos - 1
-        after = f"; the {rest} cell(s) after it did not run" if rest else ""
-        if ex.status == "timeout":
-            if cell_deadline >= nb_deadline:
-                limit = limits.notebook_timeout
-                cell.message = f"the notebook ran past {limit:g} s in cell {index}"
-            else:
-                cell.message = f"cell {index} ran past {limits.cell_timeout:g} s"
-            status, message = "timeout", cell.message + after
+        what = "start" if first else "restart"
+        if time.monotonic() >= self.deadline:
+            status = "timeout"
+            reason = f"the notebook ran past {self.limits.notebook_timeout:g} s"
+            reason += " while the kernel was starting"
         else:
-            cell.status = "error"
-            status, message = _death(k, f"cell {index}", limits)
-            cell.message = message
-            message += after
-        outcomes.extend(_not_run(cells, pos + 1))
-        skip_exports(message)
-        return result(status, message)
+            status = "error"
+            reason = f"the kernel did not {what}" + (f": {log}" if log else "")
+        self.failures.append((status, reason))
+        self.stop = reason
+        return None
 
-    nonce = secrets.token_hex(8)
-    for name, source in wanted.items():
-        code, expr = export_request(source, nonce=nonce)
-        now = time.monotonic()
-        deadline = min(now + limits.cell_timeout, nb_deadline)
-        ex = _execute(k, code, deadline, limits, user_expressions={nonce: expr})
-        if ex.status == "ok":
-            answer = ex.reply.get("user_expressions", {})
-            answer = answer.get(nonce) if isinstance(answer, dict) else None
-            if not isinstance(answer, dict) or answer.get("status") != "ok":
-                err = answer if isinstance(answer, dict) else {}
-                export_errors[name] = _export_failure(err)
+    def _replay(self) -> None:
+        """Run the completed cells again in the new kernel; a cell that now fails is dropped."""
+        for index, source in list(self.done):
+            assert self.k is not None
+            ex, deadline = self._exec(source, index)
+            if ex.status in ("ok", "error"):
                 continue
-            data = answer.get("data")
-            try:
-                values[name] = parse_value(
-                    data.get("text/plain") if isinstance(data, dict) else None,
-                    limits.export_bytes,
-                )
-            except ValueError as exc:
-                export_errors[name] = str(exc)
-        elif ex.status == "error":
-            export_errors[name] = _export_failure(ex.reply)
-        else:
-            k.kill()
-            if ex.status == "timeout":
-                limit = limits.cell_timeout if deadline < nb_deadline else limits.notebook_timeout
-                what = "the export" if deadline < nb_deadline else "the notebook"
-                export_errors[name] = f"{what} ran past {limit:g} s"
-                message = f"export {name!r}: {export_errors[name]}"
-                status = "timeout"
+            cell = self.outcomes[index]
+            status, sentence = self._fatal(ex, f"cell {index}", deadline, self.limits.cell_timeout)
+            if not sentence.startswith("the notebook ran past"):
+                # The cell's own doing (it behaves differently the second time): mark it, and
+                # never replay it again.
+                sentence += " when it was run again after a restart"
+                cell.status = "timeout" if ex.status == "timeout" else "error"
+                cell.message = sentence
+                self.done.remove((index, source))
+            self.failures.append((status, sentence))
+            return
+
+    # -- steps --------------------------------------------------------------------------------
+    def _exec(self, code: str, index: int | None = None, **kw: Any) -> tuple[_Exec, float]:
+        """Run one cell (``index``) or export; tracebacks later name the cell by its index."""
+        assert self.k is not None
+        deadline = min(time.monotonic() + self.limits.cell_timeout, self.deadline)
+        ex = _execute(self.k, code, deadline, self.limits, **kw)
+        count = ex.reply.get("execution_count")
+        if index is not None and isinstance(count, int):
+            self.cell_names[count] = index
+        return ex, deadline
+
+    def _fatal(self, ex: _Exec, what: str, deadline: float, step_limit: float) -> tuple[str, str]:
+        """(run status, sentence) for a step that timed out or lost its kernel; kills it."""
+        assert self.k is not None
+        if ex.status == "timeout":
+            self.k.kill()
+            if deadline >= self.deadline:
+                limit = self.limits.notebook_timeout
+                self.stop = f"the notebook ran past {limit:g} s"
+                result = "timeout", f"the notebook ran past {limit:g} s in {what}"
             else:
-                status, message = _death(k, f"export {name!r}", limits)
-                export_errors[name] = message
-            skip_exports(message)
-            return result(status, message)
-    return result("ok", "")
+                result = "timeout", f"{what} ran past {step_limit:g} s"
+        else:
+            result = _death(self.k, what, self.limits)
+        self.drop_kernel()
+        return result
+
+    def cells_phase(self) -> None:
+        for index, source in self.cells:
+            if not source.strip():
+                self.outcomes[index] = CellOutcome(index, "ok")
+                continue
+            if self.kernel(for_exports=False) is None:
+                break
+            ex, deadline = self._exec(source, index)
+            cell = CellOutcome(index, ex.status, output=ex.output, seconds=ex.seconds)
+            self.outcomes[index] = cell
+            if ex.status in ("ok", "error"):
+                self.done.append((index, source))
+            if ex.status == "error":
+                if ex.lost_reply:
+                    size = Kernel.frame_limit(self.limits)
+                    cell.message = (
+                        f"cell {index} sent a reply over {size} bytes (a huge error message?),"
+                        " which was dropped"
+                    )
+                else:
+                    cell.message = _error_message(index, ex.reply, self.limits)
+                    cell.traceback = student_traceback(ex.reply.get("traceback"), self.cell_names)
+            elif ex.status not in ("ok", "error"):
+                status, sentence = self._fatal(
+                    ex, f"cell {index}", deadline, self.limits.cell_timeout
+                )
+                cell.status = "timeout" if ex.status == "timeout" else "error"
+                cell.message = sentence
+                self.failures.append((status, sentence))
+
+    def exports_phase(self) -> None:
+        nonce = secrets.token_hex(8)
+        for name, source in self.wanted.items():
+            if self.kernel(for_exports=True) is None:
+                reason = self.stop or (self.failures[-1][1] if self.failures else "no kernel")
+                self.export_errors[name] = f"not evaluated: {reason}"
+                continue
+            code, expr = export_request(source, nonce=nonce, limit=self.limits.export_bytes)
+            ex, deadline = self._exec(code, user_expressions={nonce: expr})
+            if ex.status == "ok":
+                answer = ex.reply.get("user_expressions", {})
+                answer = answer.get(nonce) if isinstance(answer, dict) else None
+                if not isinstance(answer, dict) or answer.get("status") != "ok":
+                    err = answer if isinstance(answer, dict) else {}
+                    self.export_errors[name] = _export_failure(err)
+                    continue
+                data = answer.get("data")
+                try:
+                    self.values[name] = parse_value(
+                        data.get("text/plain") if isinstance(data, dict) else None,
+                        self.limits.export_bytes,
+                    )
+                except ValueError as exc:
+                    self.export_errors[name] = str(exc)
+            elif ex.status == "error":
+                if ex.lost_reply:
+                    size = Kernel.frame_limit(self.limits)
+                    self.export_errors[name] = f"the reply was over {size} bytes and was dropped"
+                else:
+                    self.export_errors[name] = _export_failure(ex.reply)
+            else:
+                status, sentence = self._fatal(
+                    ex, f"export {name!r}", deadline, self.limits.cell_timeout
+                )
+                self.export_errors[name] = sentence
+                self.failures.append((status, sentence))
+
+    # -- the whole run ------------------------------------------------------------------------
+    def go(self) -> RunResult:
+        if self.cells or self.wanted:  # nothing to run needs no kernel
+            self.cells_phase()
+            self.exports_phase()
+        cells = []
+        for index, _ in self.cells:
+            cells.append(self.outcomes.get(index) or CellOutcome(index, "not_run"))
+        status, message = self.summary(cells)
+        return RunResult(
+            status,
+            message,
+            cells,
+            self.values,
+            self.export_errors,
+            time.monotonic() - self.started,
+            sandboxed=self.sandbox,
+            restarts=max(0, self.kernels - 1),
+        )
+
+    def summary(self, cells: list[CellOutcome]) -> tuple[str, str]:
+        """The first failure's status, and one sentence of all failures and what followed."""
+        if not self.failures:
+            return "ok", ""
+        status = self.failures[0][0]
+        sentences = [s for _, s in self.failures]
+        message = "; ".join(sentences[:3])
+        if len(sentences) > 3:
+            message += f"; and {len(sentences) - 3} more failure(s)"
+        skipped = [c.index for c in cells if c.status == "not_run"]
+        if skipped and len(skipped) < len(cells):  # (none ran: the one sentence says why)
+            why = self.stop or f"the kernel was restarted {MAX_RESTARTS} times, the most allowed"
+            which = f"cell {skipped[0]}" if len(skipped) == 1 else f"the {len(skipped)} cells"
+            which += f" from cell {skipped[0]} on" if len(skipped) > 1 else ""
+            message += f"; {which} did not run" + ("" if why in sentences else f" ({why})")
+        elif self.kernels > 1:
+            message += "; the grader restarted the kernel and ran the other cells"
+        return status, message
 
 
 def _export_failure(reply: dict[str, Any]) -> str:
@@ -375,7 +535,9 @@ def run_notebooks(
     """:func:`run_notebook` for each (notebook, exports), ``jobs`` at a time, in input order.
 
     Each run owns its kernel; threads overlap one run's kernel start with another's cells.
-    Every input is checked, and the sandbox probed, before any kernel starts.
+    Every input is checked, and the sandbox probed, before any kernel starts. An item whose run
+    fails inside the grader gets a RunResult with status ``"error"`` naming the problem; the
+    other items are not affected. Only SandboxUnavailable stops the batch.
     """
     jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if not isinstance(jobs, int) or jobs < 1:
@@ -390,11 +552,23 @@ def run_notebooks(
         works, why = sandbox_status()
         if not works:
             raise SandboxUnavailable(why)
+
+    def one(n: int, nb: Any, ex: dict[str, str]) -> RunResult:
+        # run_notebook turns its own faults into data already; this also covers anything that
+        # escapes it, so that one item can never lose the results of the others. A sandbox
+        # that stops working is not an item's problem: it still stops the batch.
+        started = time.monotonic()
+        try:
+            return run_notebook(nb, exports=ex, limits=limits, sandbox=sandbox)
+        except SandboxUnavailable:
+            raise
+        except Exception as exc:
+            result = _grader_error(_cells(nb), ex, exc, started, sandbox)
+            result.message = result.message.replace("the notebook", f"item {n}", 1)
+            return result
+
     if jobs == 1 or len(checked) <= 1:
-        return [run_notebook(nb, exports=ex, limits=limits, sandbox=sandbox) for nb, ex in checked]
+        return [one(n, nb, ex) for n, (nb, ex) in enumerate(checked)]
     with ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="agx-run") as pool:
-        futures = [
-            pool.submit(run_notebook, nb, exports=ex, limits=limits, sandbox=sandbox)
-            for nb, ex in checked
-        ]
+        futures = [pool.submit(one, n, nb, ex) for n, (nb, ex) in enumerate(checked)]
         return [f.result() for f in futures]

@@ -48,6 +48,33 @@ def _attack(source: str) -> tuple[nbformat.NotebookNode, dict[str, str]]:
     return _nb("before = 1", source, "after = 2"), {"after": "after"}
 
 
+# Honest part a, a fatal part b, honest part c: the run must recover and export a and c.
+RECOVERY = {
+    "loop": ("while True:\n    pass", "timeout", "cell 1 ran past 1.5 s"),
+    "exit": ("import os\nos._exit(0)", "dead_kernel", "the kernel exited (code 0) while"),
+    # What the OOM killer does to a big process: SIGKILL (the real one cannot be provoked on a
+    # shared machine, and RLIMIT_AS turns Python allocations into MemoryError first).
+    "oom_kill": (
+        "blob = bytearray(512 * 1024**2)\nimport os, signal\nos.kill(os.getpid(), signal.SIGKILL)",
+        "limit",
+        "the kernel was killed (SIGKILL) while running cell 1",
+    ),
+    # A C-level bomb: malloc fails under RLIMIT_AS and the write through NULL kills the kernel.
+    "c_memory_bomb": (
+        "import ctypes\nlibc = ctypes.CDLL(None)\nlibc.malloc.restype = ctypes.c_void_p\n"
+        "ctypes.memset(libc.malloc(3 * 1024**3), 1, 3 * 1024**3)",
+        "dead_kernel",
+        "the kernel was killed by SIGSEGV while running cell 1",
+    ),
+    # Every process forks and spins: the cell never ends, the process limit bounds the bomb.
+    "fork_bomb_loop": (
+        "import os, time\nwhile True:\n    try:\n        os.fork()\n    except OSError:\n"
+        "        time.sleep(0.05)",
+        "timeout",
+        "cell 1 ran past 1.5 s",
+    ),
+}
+
 TIMEOUTS = {
     "c_sleep": "import ctypes\nctypes.CDLL(None).sleep(1000)",
     "regex": "import re\nre.match(r'(a+)+$', 'a' * 64 + 'b')",
@@ -182,7 +209,12 @@ def attacks(tmp_path_factory, listener):
     rss_growth_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss_before
     out = dict(zip(cases, results, strict=True))
     stopped = [_attack(TIMEOUTS[name]) for name in TIMEOUT_CASES]
-    out.update(zip(TIMEOUT_CASES, run_notebooks(stopped, jobs=2, limits=SHORT), strict=True))
+    stopped += [
+        (_nb("a = 1.5", attack, "c = a * 2"), {"a": "a", "c": "c"})
+        for attack, _, _ in RECOVERY.values()
+    ]
+    names = list(TIMEOUT_CASES) + [f"recover_{name}" for name in RECOVERY]
+    out.update(zip(names, run_notebooks(stopped, jobs=2, limits=SHORT), strict=True))
     left = []
     for p in psutil.process_iter(["cmdline", "uids"]):
         try:
@@ -240,16 +272,31 @@ def test_uninterruptible_cells_end_at_the_timeout(attacks, name):
     _survives(r, "timeout")
     assert r.status == "timeout"
     assert r.cells[1].message == "cell 1 ran past 1.5 s"
-    assert r.cells[2].status == "not_run" and "did not run" in r.message
+    assert r.message.startswith("cell 1 ran past 1.5 s; ")
     assert r.cells[1].seconds < SHORT.cell_timeout + 1.0
-    assert r.exports == {} and "not evaluated" in r.export_errors["after"]
+    assert r.cells[2].status == "ok" and r.exports == {"after": 2} and r.restarts == 1
+
+
+@pytest.mark.parametrize("name", list(RECOVERY))
+def test_parts_before_and_after_a_fatal_cell_keep_their_exports(attacks, name):
+    _, status, sentence = RECOVERY[name]
+    r = attacks[0][f"recover_{name}"]
+    assert [c.status for c in r.cells] == [
+        "ok",
+        "timeout" if status == "timeout" else "error",
+        "ok",
+    ]
+    assert r.cells[1].message.startswith(sentence), r.cells[1].message
+    assert r.status == status and r.message.startswith(r.cells[1].message)
+    assert r.exports == {"a": 1.5, "c": 3.0} and r.export_errors == {}
+    assert r.restarts == 1 and r.sandboxed
 
 
 def test_os_exit_is_a_dead_kernel(attacks):
     r = attacks[0]["os_exit"]
     _survives(r, "error")
     assert r.status == "dead_kernel" and "exited" in r.message
-    assert r.cells[2].status == "not_run"
+    assert r.cells[2].status == "ok" and r.exports == {"after": 2}
 
 
 def test_kill_of_the_parent_does_not_reach_the_grader(attacks):
@@ -305,6 +352,11 @@ def test_floods_keep_the_graders_memory_bounded(attacks):
     assert growth_kib < 80 * 1024
 
 
+@pytest.mark.parametrize("name", ["long_line", "html"])
+def test_a_message_over_the_frame_cap_leaves_a_note(attacks, name):
+    assert attacks[0][name].cells[1].output.endswith(" bytes dropped)")
+
+
 def test_many_lines_keep_the_head_and_say_what_was_dropped(attacks):
     out = attacks[0]["lines"].cells[1].output
     assert out.startswith("y" * 99 + "\n") and "more bytes of output dropped" in out
@@ -324,7 +376,7 @@ def test_cpu_limit_kills_a_busy_kernel():
     nb = _nb("x = 1", "while True:\n    pass", "y = 2")
     r = run_notebook(nb, limits=Limits(cpu_seconds=2, cell_timeout=15, notebook_timeout=30))
     assert r.status == "limit" and "CPU" in r.message, r.message
-    assert [c.status for c in r.cells] == ["ok", "error", "not_run"]
+    assert [c.status for c in r.cells] == ["ok", "error", "ok"]
 
 
 @pytest.mark.parametrize("bwrap", ["/nonexistent/bwrap", "/bin/false"])

@@ -102,12 +102,13 @@ def test_unsandboxed_run_keeps_going_after_errors_and_times_out():
     limits = Limits(cell_timeout=1.0, notebook_timeout=20)
     result = run_notebook(nb, exports={"b": "b"}, limits=limits, sandbox=False)
     assert [c.index for c in result.cells] == [1, 2, 3, 4, 5]
-    assert [c.status for c in result.cells] == ["ok", "error", "ok", "timeout", "not_run"]
+    assert [c.status for c in result.cells] == ["ok", "error", "ok", "timeout", "ok"]
     assert result.cells[0].output == "a is 2\n"
     assert result.cells[1].message == "cell 2 raised ZeroDivisionError: division by zero"
     assert result.cells[1].traceback.startswith("cell 2, line 1\n")
-    assert result.status == "timeout" and "cell 4 ran past 1 s" in result.message
-    assert "b" in result.export_errors and not result.exports
+    assert result.cells[3].message == "cell 4 ran past 1 s"
+    assert result.status == "timeout" and result.message.startswith("cell 4 ran past 1 s; ")
+    assert result.exports == {"b": 42} and result.restarts == 1  # tags are ignored
     assert result.sandboxed is False
 
 
@@ -119,5 +120,6 @@ def test_unsandboxed_exports_and_dead_kernel():
     dead = new_notebook(cells=[new_code_cell("import os\nos._exit(0)"), new_code_cell("x = 1")])
     result = run_notebook(dead, exports={"x": "x"}, sandbox=False)
     assert result.status == "dead_kernel"
-    assert [c.status for c in result.cells] == ["error", "not_run"]
-    assert "exited" in result.message and "not evaluated" in result.export_errors["x"]
+    assert [c.status for c in result.cells] == ["error", "ok"]
+    assert result.cells[0].message == "the kernel exited (code 0) while running cell 0"
+    assert result.message.startswith(result.cells[0].message) and result.exports == {"x": 1}
