@@ -100,3 +100,4 @@ sphinx:
       repository_url: ""
     nb_execution_raise_on_error: true # a cell error stops the build (and -W fails it)
     nb_merge_streams: true
+    book_watch_packages: [solutions, book/practice]  # re-execute when they change

@@ -10,8 +10,9 @@
   :func:`solutions.scene.show` emits the small site fragment rather than a standalone iframe.
 - jupyter-cache keys a notebook on its own cells only, so a change in ``solutions/`` would
   leave stale outputs (and Sphinx would not even re-read the page). When the digest of the
-  watched packages (``book_watch_packages``, default ``["solutions"]``) changes, every notebook
-  is marked outdated and the execution cache is dropped.
+  watched directories (``book_watch_packages``, default ``["solutions"]``: their ``.py`` and
+  ``.ipynb`` files, tests aside) changes, every notebook is marked outdated and the execution
+  cache is dropped. The site also watches ``book/practice``, whose points the intro reads.
 
 Relative ``_static/...`` URLs are written by Sphinx, so the site works over http and from
 ``file://`` alike.
@@ -80,13 +81,13 @@ def _configure(app: Sphinx, config: Config) -> None:
 
 
 def source_digest(root: Path, packages: list[str]) -> str:
-    """SHA-256 over the ``.py`` files of ``packages`` under ``root`` (names and contents)."""
+    """SHA-256 over the ``.py`` and ``.ipynb`` files of ``packages`` under ``root``."""
     h = hashlib.sha256()
     for pkg in packages:
         base = root / pkg
         if not base.is_dir():
             raise ConfigError(f"book_watch_packages: {base} is not a directory")
-        for f in sorted(base.rglob("*.py")):
+        for f in sorted(p for ext in ("*.py", "*.ipynb") for p in base.rglob(ext)):
             if "tests" in f.relative_to(base).parts:
                 continue  # tests cannot change a chapter's output
             h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())

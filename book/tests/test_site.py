@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import io
 import re
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote, urldefrag, urlsplit
@@ -43,6 +42,7 @@ class Visit:
     math_elements: int = 0
     mjx: int = 0
     canvases: list[dict] = field(default_factory=list)
+    overflowing: list[str] = field(default_factory=list)
 
 
 def canvas_stats(png: bytes) -> dict:
@@ -98,6 +98,11 @@ def visit(browser, url: str, screenshot: Path | None = None, lands_on: str | Non
             page.wait_for_timeout(300)  # a few animation frames: the first render is async
             v.canvases.append(canvas_stats(pane.locator("canvas").screenshot()))
         v.text = page.locator("main").first.inner_text() if page.locator("main").count() else ""
+        # Code and printed output wider than the column (a horizontal scroll bar).
+        v.overflowing = page.evaluate(
+            "() => [...document.querySelectorAll('main pre')]"
+            ".filter(e => e.offsetParent !== null && e.scrollWidth > e.clientWidth + 1)"
+            ".map(e => e.textContent.split('\\n').reduce((a, l) => l.length > a.length ? l : a))")
         if screenshot is not None:
             page.evaluate("() => { document.activeElement && document.activeElement.blur();"
                           " window.scrollTo(0, 0); }")
@@ -118,6 +123,7 @@ def assert_clean(v: Visit, allowed_prefix: str) -> None:
     if v.math_elements:
         assert v.mjx >= v.math_elements, (
             f"{v.url}: {v.math_elements} maths elements but {v.mjx} mjx-container")
+    assert v.overflowing == [], f"{v.url}: code wider than the column: {v.overflowing}"
     for i, c in enumerate(v.canvases):
         assert c["content"] > MIN_CONTENT_FRACTION and c["variance"] > MIN_RESIDUAL_VARIANCE, (
             f"meshcat canvas {i} on {v.url} looks blank: {c}")
@@ -151,37 +157,62 @@ def test_chapter_from_file_url(site, browser, screenshots):
     assert v.mjx >= 1
 
 
-def test_first_scene_is_visible_within_two_seconds(site, server, browser):
-    """From navigation start to the first scene's canvas drawn (scrolled to), every chapter.
+# The first scene of a page is mounted, sized and drawn: the same predicate as the benchmark's
+# first-scene timing (book/_tools/bench.py), which measures it against the 2 s target.
+FIRST_SCENE_READY = (
+    "() => { const p = document.querySelector('.meshcat-pane');"
+    " const c = p && p.querySelector('canvas');"
+    " return !!(p && p.getAttribute('data-meshcat-ready') === '1' && c && c.width > 0"
+    " && p.getBoundingClientRect().height > 0); }"
+)
 
-    One warm-up visit first: a reader reaches a chapter from another page, with the 853 KB
-    viewer bundle already in the browser cache (the machine is also shared with other jobs).
+
+def test_first_scene_of_every_chapter_becomes_visible_and_drawn(site, server, browser):
+    """Each chapter, opened as a reader does (scrolled to its first scene), shows that scene.
+
+    A functional check with a generous timeout: the machine is shared, so speed is the
+    benchmark's business (``make bench-book`` prints the time to the first scene per chapter).
     """
     chapters = [c for c in sorted((site / "book" / "chapters").glob("*.html")) if scene_count(c)]
-    assert chapters, "no chapter page with a scene in the build"
-    ready = (
-        "() => { const p = document.querySelector('.meshcat-pane');"
-        " const c = p && p.querySelector('canvas');"
-        " return !!(p && p.getAttribute('data-meshcat-ready') === '1' && c && c.width > 0"
-        " && p.getBoundingClientRect().height > 0); }"
-    )
+    assert len(chapters) == 4, f"expected four chapters with scenes, got {chapters}"
     page = browser.new_page(viewport=VIEWPORT)
-    times = {}
+    blank = {}
     try:
-        page.goto(server + chapters[0].relative_to(site).as_posix(), wait_until="load")
         for chapter in chapters:
-            url = server + chapter.relative_to(site).as_posix()
-            t0 = time.monotonic()
-            page.goto(url, wait_until="commit")
-            # Scenes mount when they near the viewport: scroll to the first, as a reader would.
-            page.locator(".meshcat-pane").first.scroll_into_view_if_needed(timeout=10_000)
-            page.wait_for_function(ready, timeout=10_000, polling=20)
-            page.evaluate("() => new Promise(r => requestAnimationFrame(() => r()))")
-            times[chapter.name] = round(time.monotonic() - t0, 2)
+            page.goto(server + chapter.relative_to(site).as_posix(), wait_until="commit")
+            first = page.locator(".meshcat-pane").first
+            first.scroll_into_view_if_needed(timeout=30_000)
+            page.wait_for_function(FIRST_SCENE_READY, timeout=30_000)
+            page.wait_for_timeout(300)  # a few animation frames: the first render is async
+            stats = canvas_stats(first.locator("canvas").screenshot())
+            if not (stats["content"] > MIN_CONTENT_FRACTION
+                    and stats["variance"] > MIN_RESIDUAL_VARIANCE):
+                blank[chapter.name] = stats
     finally:
         page.close()
-    slow = {k: t for k, t in times.items() if t >= 2.0}
-    assert not slow, f"first scene slower than 2 s: {slow} (all: {times})"
+    assert blank == {}, f"first scene blank: {blank}"
+
+
+def test_practice_notebooks_in_the_site_hold_no_solution_or_hidden_test(site):
+    """What a student downloads from the site: the public practice copies, and nothing more."""
+    downloads = sorted((site / "_downloads").rglob("*.ipynb"))
+    names = sorted(p.name for p in downloads)
+    expected = sorted(p.name for p in (site.parent.parent / "book" / "practice").glob("*.ipynb"))
+    assert names == expected, f"downloadable notebooks {names}, practice notebooks {expected}"
+    for nb in downloads:
+        text = nb.read_text(encoding="utf-8")
+        for marker in (*HIDDEN_MARKERS, "autograder.checks"):
+            assert marker not in text, f"{nb.relative_to(site)} contains {marker!r}"
+
+
+def test_every_chapter_links_its_practice_notebook(site):
+    for chapter in sorted((site / "book" / "chapters").glob("*.html")):
+        links = [a["href"] for a in _soup(chapter).find_all("a", href=True)
+                 if a["href"].endswith(".ipynb") and "_downloads/" in a["href"]]
+        assert len(links) == 1, f"{chapter.name}: practice download links {links}"
+        stem = chapter.stem.split("_", 1)[1]  # 01_transmission -> transmission
+        assert links[0].endswith(f"/{stem}.ipynb"), f"{chapter.name} links {links[0]}"
+        assert (chapter.parent / unquote(links[0])).resolve().is_file()
 
 
 def _soup(path: Path) -> BeautifulSoup:
