@@ -1,5 +1,12 @@
 """``export``: one row per student and assignment with the gradebook's score and a status that
-says ``graded`` or what went wrong (never a silent 0)."""
+says ``graded`` or what went wrong (never a silent 0).
+
+Statuses: ``graded``; ``not submitted``; ``not graded`` (submitted, ``grade`` not run yet);
+``not recorded`` (a crash between check and gradebook); ``missing from the gradebook``; and
+``<kind>: <sentence>`` for ``timeout``, ``dead_kernel``, ``limit``, ``error``, ``unreadable``,
+``nbformat``, ``wrong_assignment``, ``no_answers`` and ``not_on_roster``. A run that stopped
+early still has the points of the parts whose answers came back.
+"""
 
 from __future__ import annotations
 
@@ -38,7 +45,7 @@ def rows(course: Course) -> list[dict[str, str]]:
                 if result is None:
                     status = "not graded" if submitted else "not submitted"
                 elif result["status"] == "not_on_roster":
-                    status = "not on roster"
+                    status = f"not_on_roster: {result['message']}"[:200]
                 elif result["status"] == "error" and not result.get("recorded"):
                     status = f"error: {result['message']}"[:200]
                 elif not result.get("recorded"):

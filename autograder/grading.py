@@ -18,6 +18,7 @@ from __future__ import annotations
 import base64
 import hashlib
 import json
+import os
 import secrets
 import shutil
 import time
@@ -42,6 +43,10 @@ PLOT_EXPORT = (
     "__b64.b64encode(__buf.getvalue()).decode() if __buf.tell() < 400_000 else None"
 )
 MAX_PLOT_BYTES = 400_000
+#: Larger submissions are refused (collect refuses them too): a notebook is a few 100 KB.
+MAX_SUBMISSION_BYTES = 20 * 1024**2
+#: Characters of a failing cell's trimmed traceback kept for the feedback.
+MAX_TRACEBACK = 2_000
 
 
 @dataclass
@@ -58,9 +63,63 @@ class Job:
     sha256: str = ""
 
 
+#: Statuses that come from the sandboxed run itself (see autograder.execution).
+RUN_STATUSES = ("timeout", "dead_kernel", "limit", "error")
+#: Why a submission was not run, as the parts' sentence says it.
+STATUS_WHY = {
+    "unreadable": "the file is not a readable notebook",
+    "nbformat": "the notebook is not in nbformat 4",
+    "wrong_assignment": "this is the notebook of another assignment",
+    "no_answers": "no answer cell of this assignment was found",
+    "not_on_roster": "not on the roster",
+    "error": "a grader error",
+}
+
+
 def _zero_parts(assignment: str, why: str) -> list[PartResult]:
     return [PartResult(p.grade_id, 0.0, p.points, f"{p.title}: {why}")
             for p in assignments.get(assignment).parts]
+
+
+def _raw_notebook(raw: bytes) -> tuple[str, str]:
+    """``(status, sentence)`` for bytes that are not an nbformat-4 notebook, else ``("", "")``.
+
+    >>> _raw_notebook(b'{"cells": [ this is not json')[0]
+    'unreadable'
+    >>> _raw_notebook(b'{"nbformat": 3, "nbformat_minor": 0, "worksheets": []}')
+    ('nbformat', 'the notebook is in nbformat 3; open it in Jupyter and save it (nbformat 4)')
+    """
+    try:
+        data = json.loads(raw)
+    except (ValueError, RecursionError) as exc:
+        return "unreadable", f"not valid notebook JSON ({str(exc)[:120]})"
+    if not isinstance(data, dict):
+        return "unreadable", f"not a notebook (a JSON {type(data).__name__})"
+    version = data.get("nbformat")
+    if version != notebooks.NB_VERSION:
+        return "nbformat", (f"the notebook is in nbformat {str(version)[:10]}; open it in Jupyter "
+                            "and save it (nbformat 4)")
+    return "", ""
+
+
+def _other_assignment(submission: Any, assignment: str) -> str | None:
+    """The assignment whose answer cells the submission carries, when it is not this one."""
+    ids = set()
+    for cell in submission.get("cells", []) if isinstance(submission, dict) else []:
+        try:
+            ids.add(notebooks.grade_id(cell))
+        except AttributeError:
+            continue
+    meta = submission.get("metadata", {}).get("autograder", {}) if isinstance(
+        submission, dict) else {}
+    claimed = meta.get("assignment") if isinstance(meta, dict) else None
+    for name in assignments.names():
+        if name == assignment:
+            continue
+        own = {p.grade_id for p in assignments.get(name).parts}
+        if ids & own or claimed == name:
+            return name
+    return None
 
 
 def prepare(course: Course, assignment: str, student: str, rng: np.random.Generator) -> Job:
@@ -72,21 +131,39 @@ def prepare(course: Course, assignment: str, student: str, rng: np.random.Genera
     job.variant = course.stored_variant(assignment, student)
     if job.variant is None:
         job.status, job.message = "not_on_roster", (
-            f"{student} has no released variant of {assignment} (not on the roster)")
+            f"{student} is not on the roster of {assignment} (no released variant): "
+            "the submission was not graded")
         return job
     template = course.student_template(assignment, student)
     path = course.submission_path(assignment, student)
     submission = None
     try:
         raw = path.read_bytes()
+    except OSError as exc:
+        job.status, job.message = "unreadable", f"{path.name}: {exc.strerror or exc}"
+    else:
         job.sha256 = hashlib.sha256(raw).hexdigest()
-        submission = notebooks.read(path)
-    except (OSError, ValueError) as exc:
-        job.status, job.message = "unreadable", f"{path.name}: {exc}"
+        if len(raw) > MAX_SUBMISSION_BYTES:
+            job.status, job.message = "unreadable", (
+                f"{path.name} is larger than {MAX_SUBMISSION_BYTES // 1024**2} MB")
+        else:
+            job.status, job.message = _raw_notebook(raw)
+            job.status = job.status or "graded"
+            if job.status == "graded":
+                try:
+                    submission = notebooks.read(path)
+                except ValueError as exc:
+                    job.status, job.message = "unreadable", str(exc).replace(str(path),
+                                                                             path.name)
     answers = notebooks.answer_sources(submission, template)
     if submission is not None and not answers:
-        job.status, job.message = "no_answers", (
-            f"{path.name} has none of the answer cells of {assignment} (another assignment?)")
+        other = _other_assignment(submission, assignment)
+        if other:
+            job.status, job.message = "wrong_assignment", (
+                f"{path.name} is the notebook of {other}, not of {assignment}")
+        else:
+            job.status, job.message = "no_answers", (
+                f"{path.name} has none of the answer cells of {assignment}")
     job.rebuilt = notebooks.rebuild(template, answers)
     if job.status == "graded":
         job.exports, job.private = checks.plan(job.variant, rng)
@@ -95,25 +172,28 @@ def prepare(course: Course, assignment: str, student: str, rng: np.random.Genera
     return job
 
 
-def evaluate(job: Job, run: RunResult | None) -> dict[str, Any]:
+def evaluate(job: Job, run: RunResult | None, assignment: str) -> dict[str, Any]:
     """The result record of one submission (the checks run here, in the grader)."""
-    assignment = job.variant["assignment"] if job.variant else None
     record: dict[str, Any] = {
         "assignment": assignment, "student": job.student, "status": job.status,
         "message": job.message, "cells": [], "recorded": False, "sha256": job.sha256,
         "checked_at": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     if run is None:
-        record["parts"] = [p.to_json() for p in _zero_parts(assignment, "not graded ("
-                                                             + job.status + ").")]
+        why = STATUS_WHY.get(job.status, job.status)
+        record["parts"] = [p.to_json() for p in _zero_parts(assignment, f"not graded ({why}).")]
         return record
     exports = {k: v for k, v in run.exports.items() if k != "__plot"}
     parts = checks.grade(job.variant, exports, dict(run.export_errors), job.private)
     record["parts"] = [p.to_json() for p in parts]
     if run.status != "ok":
-        record["status"], record["message"] = run.status, run.message
-    record["cells"] = [{"index": c.index, "status": c.status, "message": c.message[:300]}
-                       for c in run.cells if c.status in ("error", "timeout")]
+        record["status"] = run.status if run.status in RUN_STATUSES else "error"
+        record["message"] = run.message
+    record["cells"] = [
+        {"index": c.index, "status": c.status, "message": c.message[:300],
+         "traceback": _cap(c.traceback, MAX_TRACEBACK)}
+        for c in run.cells if c.status in ("error", "timeout")
+    ]
     plot = run.exports.get("__plot")
     if isinstance(plot, str) and len(plot) < MAX_PLOT_BYTES * 4 // 3 + 4:
         try:
@@ -123,6 +203,18 @@ def evaluate(job: Job, run: RunResult | None) -> dict[str, Any]:
             pass
     record["seconds"] = round(run.seconds, 3)
     return record
+
+
+def _cap(text: str, limit: int) -> str:
+    """At most ``limit`` characters, saying how much was cut.
+
+    >>> _cap("x" * 30, 10)
+    'xxxxxxxxxx\\n[... 20 more characters]'
+    """
+    text = str(text or "")
+    if len(text) <= limit:
+        return text
+    return text[:limit] + f"\n[... {len(text) - limit} more characters]"
 
 
 def record_in_gradebook(course: Course, assignment: str, job: Job, record: dict) -> None:
@@ -144,25 +236,35 @@ _APIS: dict[str, Any] = {}
 
 
 def _api(course: Course):
+    """nbgrader's API configured for recording (built once per course directory).
+
+    Sanitizing keeps nbgrader's ClearOutput, DeduplicateIds and CheckCellMetadata; its
+    OverwriteKernelspec and OverwriteCells are left out because the rebuilt notebook *is* the
+    release template (plus answer sources): restoring it again from the gradebook would cost
+    two more gradebook opens per submission and change nothing.
+    """
     from nbconvert.preprocessors import ClearMetadataPreprocessor
     from nbgrader.preprocessors import (
-        AssignLatePenalties,
         CheckCellMetadata,
+        ClearOutput,
+        DeduplicateIds,
         IgnorePattern,
         LimitOutput,
-        SaveAutoGrades,
     )
 
-    from .nbgrader_ext import RecordChecks
+    from .nbgrader_ext import BatchAssignLatePenalties, BatchSaveAutoGrades, RecordChecks
 
     key = str(course.root)
     if key not in _APIS:
         _APIS[key] = course.nbgrader_api(
             CourseDirectory={"submitted_directory": "autograder/rebuilt"},
             RecordChecks={"course_root": str(course.root)},
-            Autograde={"autograde_preprocessors": [
-                RecordChecks, IgnorePattern, ClearMetadataPreprocessor, LimitOutput,
-                SaveAutoGrades, AssignLatePenalties, CheckCellMetadata]},
+            Autograde={
+                "sanitize_preprocessors": [ClearOutput, DeduplicateIds, CheckCellMetadata],
+                "autograde_preprocessors": [
+                    RecordChecks, IgnorePattern, ClearMetadataPreprocessor, LimitOutput,
+                    BatchSaveAutoGrades, BatchAssignLatePenalties],
+            },
         )
     return _APIS[key]
 
@@ -187,9 +289,12 @@ def grade(
 ) -> list[dict[str, Any]]:
     """Grade the submissions of ``students`` (default: all submitted) and record them.
 
-    Returns the result records in student order. Raises :class:`SandboxUnavailable` before
-    anything runs when ``sandbox`` is asked for and bubblewrap does not work.
+    ``jobs`` kernels run at once (default: the machine's cores). Returns the result records
+    in student order. Raises :class:`SandboxUnavailable` before anything runs when ``sandbox``
+    is asked for and bubblewrap does not work. Nothing one submission does stops the batch.
     """
+    from .nbgrader_ext import batch_gradebook
+
     assignments.get(assignment)
     if sandbox:
         works, why = sandbox_status()
@@ -199,18 +304,29 @@ def grade(
     names = sorted(set(students)) if students is not None else submitted_students(course,
                                                                                    assignment)
     rng = np.random.default_rng(secrets.randbits(128))  # probe inputs: unknown beforehand
-    prepared = [prepare(course, assignment, s, rng) for s in names]
     limits = limits or Limits()
     records: dict[str, dict] = {}
+    prepared = []
+    for s in names:
+        try:
+            prepared.append(prepare(course, assignment, s, rng))
+        except CourseError as exc:  # e.g. a folder in submitted/ that is no student id
+            records[s] = {"student": s, "status": "error", "message": str(exc)[:300],
+                          "parts": []}
+        except Exception as exc:  # noqa: BLE001 - one submission never stops the batch
+            job = Job(s, variant=course.stored_variant(assignment, s))
+            job.status = "error"
+            job.message = f"grader error reading the submission: {type(exc).__name__}: {exc}"
+            job.rebuilt = notebooks.rebuild(course.student_template(assignment, s), {})
+            prepared.append(job)
 
     def finish(job: Job, run: RunResult | None) -> None:
         if job.status == "not_submitted":  # nothing to grade, nothing stored
             records[job.student] = {"student": job.student, "status": job.status,
                                     "message": job.message, "parts": []}
             return
-        record = evaluate(job, run)
-        if job.variant is None:
-            record["assignment"] = assignment
+        record = evaluate(job, run, assignment)
+        if job.variant is None:  # not on the roster: never in the gradebook
             write_json(course.results_path(assignment, job.student), record)
         else:
             path = course.results_path(assignment, job.student)
@@ -230,20 +346,26 @@ def grade(
             progress(1)
 
     runnable = [j for j in prepared if j.exports is not None]
-    for job in prepared:
-        if job.exports is None:
-            finish(job, None)
-    workers = max(1, jobs or 2)
-    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="grade") as pool:
+    workers = max(1, jobs or os.cpu_count() or 1)
+    # One Gradebook session records the whole batch (see nbgrader_ext); recording runs in this
+    # thread while the pool's kernels run, one submission at a time, so the gradebook has a
+    # single writer: the grader process.
+    with batch_gradebook(course.db_url), \
+            ThreadPoolExecutor(max_workers=workers, thread_name_prefix="grade") as pool:
         futures = {
             pool.submit(run_notebook, notebooks.for_execution(j.rebuilt), exports=j.exports,
                         limits=limits, sandbox=sandbox): j for j in runnable
         }
+        for job in prepared:
+            if job.exports is None:
+                finish(job, None)
         for future in as_completed(futures):
             job = futures[future]
             try:
                 run = future.result()
             except SandboxUnavailable:
+                for f in futures:
+                    f.cancel()
                 raise
             except Exception as exc:  # noqa: BLE001 - one submission never stops the batch
                 job.status, job.message = "error", f"grader error: {type(exc).__name__}: {exc}"

@@ -7,16 +7,27 @@ one-sentence message on stdout and the points as the cell's single ``execute_res
 ``nbgrader.utils.determine_grade`` reads as partial credit), puts the student's parameters back
 into the locked cell (nbgrader restored the master copy), and adds a grading report on top.
 nbgrader's ``SaveAutoGrades`` then fills the gradebook and ``generate_feedback`` renders it.
+
+Recording a batch: nbgrader's ``SaveAutoGrades`` and ``AssignLatePenalties`` open a new
+``Gradebook`` (a new SQLAlchemy engine, so every statement is compiled again) per notebook.
+:class:`BatchSaveAutoGrades` and :class:`BatchAssignLatePenalties` do the same work on one
+``Gradebook`` held open by :func:`batch_gradebook` for a whole ``grade`` batch (same thread,
+one submission at a time; the session is closed after each notebook, the engine and its
+statement cache stay). Outside a batch they behave exactly like nbgrader's own.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 from nbformat import NotebookNode
 from nbformat.v4 import new_markdown_cell, new_output
-from nbgrader.preprocessors import NbGraderPreprocessor
+from nbgrader.api import Gradebook
+from nbgrader.preprocessors import AssignLatePenalties, NbGraderPreprocessor, SaveAutoGrades
 from traitlets import Unicode
 
 from . import notebooks
@@ -59,4 +70,95 @@ class RecordChecks(NbGraderPreprocessor):
                                            data={"image/png": results["plot_png"],
                                                  "text/plain": "<your figure>"})]
         nb.cells.insert(0, new_markdown_cell(report_markdown(results)))
+        return nb, resources
+
+
+_BATCH: dict[str, Gradebook] = {}
+_BATCH_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def batch_gradebook(db_url: str) -> Iterator[Gradebook]:
+    """One nbgrader ``Gradebook`` that the Batch* preprocessors use until the block ends.
+
+    >>> import tempfile
+    >>> from autograder.course import Course
+    >>> url = Course(Path(tempfile.mkdtemp()) / "course").db_url
+    >>> with batch_gradebook(url) as gb:
+    ...     _shared(url) is gb
+    True
+    >>> _shared(url) is None
+    True
+    """
+    gb = Gradebook(db_url)  # as SaveAutoGrades opens it (default course id)
+    with _BATCH_LOCK:
+        if db_url in _BATCH:
+            gb.close()
+            raise RuntimeError(f"a grading batch already records into {db_url}")
+        _BATCH[db_url] = gb
+    try:
+        yield gb
+    finally:
+        with _BATCH_LOCK:
+            _BATCH.pop(db_url, None)
+        gb.close()
+
+
+def _shared(db_url: str) -> Gradebook | None:
+    with _BATCH_LOCK:
+        return _BATCH.get(db_url)
+
+
+def _ids(pp: NbGraderPreprocessor, resources: dict) -> None:
+    info = resources["nbgrader"]
+    pp.notebook_id, pp.assignment_id = info["notebook"], info["assignment"]
+    pp.student_id, pp.db_url = info["student"], info["db_url"]
+
+
+class BatchSaveAutoGrades(SaveAutoGrades):
+    """nbgrader's ``SaveAutoGrades`` on the batch's shared Gradebook."""
+
+    def preprocess(self, nb: NotebookNode, resources: dict) -> tuple[NotebookNode, dict]:
+        gb = _shared(resources["nbgrader"]["db_url"])
+        if gb is None:
+            return super().preprocess(nb, resources)
+        _ids(self, resources)
+        self.gradebook = gb
+        try:  # the cell loop of SaveAutoGrades (it commits per cell)
+            return NbGraderPreprocessor.preprocess(self, nb, resources)
+        except Exception:
+            gb.db.rollback()
+            raise
+        finally:
+            gb.db.close()  # no transaction or lock outlives this notebook
+
+
+class BatchAssignLatePenalties(AssignLatePenalties):
+    """nbgrader's ``AssignLatePenalties`` on the batch's shared Gradebook (same logic)."""
+
+    def preprocess(self, nb: NotebookNode, resources: dict) -> tuple[NotebookNode, dict]:
+        gb = _shared(resources["nbgrader"]["db_url"])
+        if gb is None:
+            return super().preprocess(nb, resources)
+        _ids(self, resources)
+        self.init_plugin()
+        self.gradebook = gb
+        try:
+            nb, resources = NbGraderPreprocessor.preprocess(self, nb, resources)
+            assignment = gb.find_submission(self.assignment_id, self.student_id)
+            notebook = gb.find_submission_notebook(self.notebook_id, self.assignment_id,
+                                                   self.student_id)
+            notebook.late_submission_penalty = None
+            if assignment.total_seconds_late > 0:
+                penalty = self.plugin_inst.late_submission_penalty(
+                    self.student_id, notebook.score, assignment.total_seconds_late)
+                if penalty is not None:
+                    notebook.late_submission_penalty = self._check_late_penalty(notebook,
+                                                                                penalty)
+            gb.db.commit()
+        except Exception:
+            gb.db.rollback()
+            raise
+        finally:
+            gb.db.close()
         return nb, resources

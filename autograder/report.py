@@ -11,8 +11,12 @@ STATUS_TEXT = {
     "limit": "stopped: a resource limit was exceeded",
     "error": "stopped: an error in the grader's run",
     "unreadable": "not readable as a notebook",
+    "nbformat": "not an nbformat 4 notebook",
+    "wrong_assignment": "the notebook of another assignment",
     "no_answers": "no answer cell of this assignment found",
 }
+#: Lines of a trimmed traceback shown per failing cell (the record caps its characters too).
+MAX_TRACEBACK_LINES = 25
 
 
 def report_markdown(results: dict[str, Any]) -> str:
@@ -38,7 +42,29 @@ def report_markdown(results: dict[str, Any]) -> str:
               for p in results["parts"]]
     for cell in results.get("cells", []):
         lines.append(f"- cell {cell['index']}: {_escape(cell['message'])}")
+        lines += _code_block(cell.get("traceback", ""))
     return "\n".join(lines)
+
+
+def _code_block(text: str) -> list[str]:
+    """An indented Markdown code block (literal text: every line is indented, so student text
+    cannot end it), capped in lines.
+
+    >>> for line in _code_block("cell 4, line 1\\n----> 1 1/0\\nZeroDivisionError: x"):
+    ...     print(repr(line))
+    ''
+    '        cell 4, line 1'
+    '        ----> 1 1/0'
+    '        ZeroDivisionError: x'
+    ''
+    """
+    rows = [r.rstrip() for r in str(text or "").splitlines() if r.strip()]
+    if not rows:
+        return []
+    if len(rows) > MAX_TRACEBACK_LINES:
+        rows = rows[:MAX_TRACEBACK_LINES - 1] + [f"[... {len(rows) - MAX_TRACEBACK_LINES + 1} "
+                                                 "more lines]"]
+    return [""] + ["        " + r[:300] for r in rows] + [""]
 
 
 def _escape(text: str) -> str:

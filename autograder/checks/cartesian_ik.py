@@ -12,7 +12,7 @@ import numpy as np
 
 from solutions import cartesian_ik
 
-from .common import PartResult, angle_diff
+from .common import PartResult, angle_diff, redact
 
 REGULAR_POSES = 4
 SINGULAR_POSES = 2
@@ -112,13 +112,13 @@ def grade(variant: dict, exported: dict, errors: dict, private: dict) -> list[Pa
     # a) regular poses: the returned set must be exactly the two solutions.
     got = exported.get("ik_regular")
     if not isinstance(got, list) or len(got) != REGULAR_POSES:
-        why = errors.get("ik_regular", "ik could not be called")
+        why = redact(errors.get("ik_regular", "ik could not be called"))
         results.append(PartResult("test_ik_regular", 0.0, 5.0, f"ik: {why}."))
     else:
         ok = sum(_is_vectors(g) and same_set(g, e, FUNC_TOL)
                  for g, e in zip(got, private["expected"], strict=True))
         crashed = next((g for g in got if isinstance(g, str)), None)
-        note = f" (e.g. {crashed})" if crashed and ok < REGULAR_POSES else ""
+        note = f" (e.g. {redact(crashed)})" if crashed and ok < REGULAR_POSES else ""
         results.append(PartResult(
             "test_ik_regular", 5.0 * ok / REGULAR_POSES, 5.0,
             f"ik: all solutions, and only those, on {ok} of {REGULAR_POSES} hidden regular "
@@ -126,7 +126,7 @@ def grade(variant: dict, exported: dict, errors: dict, private: dict) -> list[Pa
     # a) singular poses: at least one solution, each reaching the pose.
     got = exported.get("ik_singular")
     if not isinstance(got, list) or len(got) != SINGULAR_POSES:
-        why = errors.get("ik_singular", "ik could not be called")
+        why = redact(errors.get("ik_singular", "ik could not be called"))
         results.append(PartResult("test_ik_singular", 0.0, 3.0, f"ik at a singularity: {why}."))
     else:
         ok = 0

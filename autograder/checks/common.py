@@ -7,6 +7,7 @@ Everything here runs in the grader's own process on values exported from the stu
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -98,3 +99,17 @@ def fmt(x: float) -> str:
 def missing(grade_id: str, max_points: float, what: str, reason: str) -> PartResult:
     """Zero points because an answer could not be read."""
     return PartResult(grade_id, 0.0, max_points, f"{what}: no usable answer ({reason}).")
+
+
+_DECIMAL = re.compile(r"[-+]?\d*\.\d+(?:[eE][-+]?\d+)?|\d+[eE][-+]?\d+")
+
+
+def redact(text: str, limit: int = 200) -> str:
+    """A message about a hidden probe with its numbers hidden (a student's error message may
+    repeat the probe inputs it was called with; feedback never shows them).
+
+    >>> redact("error: ValueError: bad point (0.412311, -1.5e-3)")
+    'error: ValueError: bad point (#, #)'
+    """
+    flat = " ".join(str(text).split())
+    return _DECIMAL.sub("#", flat)[:limit]

@@ -10,7 +10,7 @@ import numpy as np
 
 from solutions import workspace
 
-from .common import REL_TOL, PartResult, Unreadable, as_number, fmt, relative_error
+from .common import REL_TOL, PartResult, Unreadable, as_number, fmt, redact, relative_error
 
 #: Points per boundary ring of the probe, inside and outside.
 PROBES_PER_SIDE = 6
@@ -83,7 +83,7 @@ def grade(variant: dict, exported: dict, errors: dict, private: dict) -> list[Pa
     got = exported.get("reachable")
     expected = private["expected"]
     if not isinstance(got, list) or len(got) != len(expected):
-        why = errors.get("reachable", "reachable(x, y) could not be called")
+        why = redact(errors.get("reachable", "reachable(x, y) could not be called"))
         results.append(PartResult("test_reachable", 0.0, 2.0, f"reachable: {why}."))
         return results
     n = private["n_outer"]
@@ -96,7 +96,7 @@ def grade(variant: dict, exported: dict, errors: dict, private: dict) -> list[Pa
             score += 1.0
             notes.append(f"right on all {len(pairs)} hidden points near the {label} boundary")
         else:
-            extra = f" ({crashed[0]})" if crashed else ""
+            extra = f" ({redact(crashed[0])})" if crashed else ""
             notes.append(f"wrong on {len(failed)} of {len(pairs)} hidden points near the "
                          f"{label} boundary{extra}")
     results.append(PartResult("test_reachable", score, 2.0, "reachable(x, y): " + "; ".join(notes)

@@ -93,7 +93,7 @@ def test_grades_in_the_gradebook(graded_course):
             assert records[a]["honest"]["sha256"]
     assert records["workspace_3r"]["honest"]["plot_png"]  # the figure goes to the feedback
     assert records["transmission"]["broken"]["status"] == "unreadable"
-    assert records["transmission"]["other"]["status"] == "no_answers"
+    assert records["transmission"]["other"]["status"] == "wrong_assignment"
 
 
 def test_export_reports_each_status(graded_course, capsys, tmp_path):
@@ -122,7 +122,7 @@ def test_export_reports_each_status(graded_course, capsys, tmp_path):
         "student": "untouched", "assignment": "transmission", "score": "0", "max_score": "6",
         "status": "graded"}
     assert status[("broken", "transmission")]["status"].startswith("unreadable:")
-    assert status[("other", "transmission")]["status"].startswith("no_answers:")
+    assert status[("other", "transmission")]["status"].startswith("wrong_assignment:")
     assert status[("late", "transmission")]["status"] == "not submitted"
     assert status[("late", "puma_dh")]["status"] == "not graded"
     assert status[("untouched", "workspace_3r")]["status"].startswith("not recorded")
