@@ -294,6 +294,7 @@ def test_box_at_the_target_is_drawn_at_the_canvas_centre_even_after_orbiting(tmp
     A red box at a target far from the origin (a blue one marks the origin) must land at the
     centre of the canvas, and stay there when the reader drags the view round.
     """
+    import concurrent.futures
     import shutil
 
     from playwright.sync_api import sync_playwright
@@ -310,27 +311,34 @@ def test_box_at_the_target_is_drawn_at_the_canvas_centre_even_after_orbiting(tmp
                          encoding="utf-8")
     chromium = shutil.which("chromium")
     assert chromium, "Debian chromium is not installed (apt-get install chromium)"
-    args = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader"]
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, args=args)
-        try:
-            page = browser.new_page(viewport={"width": 600, "height": 400})
-            page.goto(page_file.as_uri(), wait_until="load")
-            frame = page.frame_locator("iframe")
-            canvas = frame.locator("canvas")
-            canvas.wait_for(timeout=10_000)
-            page.wait_for_timeout(500)
-            centres = [_red_centroid(canvas.screenshot())]
-            box = canvas.bounding_box()
-            x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-            page.mouse.move(x, y)
-            page.mouse.down()
-            page.mouse.move(x + 120, y + 40, steps=8)
-            page.mouse.up()
-            page.wait_for_timeout(500)
-            centres.append(_red_centroid(canvas.screenshot()))
-        finally:
-            browser.close()
+
+    def look() -> list[tuple[float, float]]:
+        args = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader"]
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=chromium, args=args)
+            try:
+                page = browser.new_page(viewport={"width": 600, "height": 400})
+                page.goto(page_file.as_uri(), wait_until="load")
+                canvas = page.frame_locator("iframe").locator("canvas")
+                canvas.wait_for(timeout=10_000)
+                page.wait_for_timeout(500)
+                seen = [_red_centroid(canvas.screenshot())]
+                box = canvas.bounding_box()
+                x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+                page.mouse.move(x, y)
+                page.mouse.down()
+                page.mouse.move(x + 120, y + 40, steps=8)
+                page.mouse.up()
+                page.wait_for_timeout(500)
+                seen.append(_red_centroid(canvas.screenshot()))
+                return seen
+            finally:
+                browser.close()
+
+    # A thread of its own: playwright's sync API refuses to start inside the event loop of a
+    # browser another test (book/tests' session fixture) may already hold in this process.
+    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
+        centres = pool.submit(look).result(timeout=120)
     for when, (cx, cy) in zip(("initially", "after orbiting"), centres, strict=True):
         assert abs(cx - 0.5) < 0.03 and abs(cy - 0.5) < 0.03, (
             f"{when} the box at the target is drawn at ({cx:.2f}, {cy:.2f}) of the canvas, "
