@@ -1,6 +1,10 @@
 """``make bench-grade``: variants generated per second, and seconds per graded submission over
-a batch of 100 (25 per assignment: honest, wrong and untouched), beside plain nbgrader
-autograde (its Python API, executing the notebooks) on the same submissions in the same run."""
+a batch of 100 mixed submissions (25 per assignment: honest, wrong, untouched, and hostile ones
+from :data:`autograder.samples.ATTACKS` for the assignments that have them), sandbox on, beside
+plain nbgrader autograde (its Python API, executing the notebooks) in the same run.
+
+Plain nbgrader runs only the non-hostile submissions: it has no sandbox, and the hostile ones
+(fork and memory bombs, leftovers, 50 MB floods) must not run unsandboxed on this machine."""
 
 from __future__ import annotations
 
@@ -15,7 +19,7 @@ from pathlib import Path
 from . import assignments, grading, notebooks
 from .course import Course
 from .execution import sandbox_status
-from .samples import ANSWERS, WRONG, fill
+from .samples import ANSWERS, ATTACKS, WRONG, attack_bytes, fill
 from .variants import make_variant
 
 BATCH = 100
@@ -29,19 +33,36 @@ def bench_variants(n_per: int = 250) -> float:
     return 4 * n_per / (time.perf_counter() - start)
 
 
-def _submissions(course: Course, per: int) -> dict[str, list[str]]:
+#: Hostile submissions in the batch (their kernels cost what they cost: a 10 s timeout too).
+HOSTILE = ("monkeypatch", "fake_modules", "input_transformers", "lying_float", "edited_tests",
+           "changed_grade_ids", "fs_search", "os_exit", "c_loop", "fork_bomb", "memory_bomb",
+           "leftover", "flood_line", "flood_html", "invalid_json", "nbformat3",
+           "other_assignment", "ik_lying_list", "ik_probe_leak")
+
+
+def _submissions(course: Course, per: int) -> tuple[dict[str, list[str]], dict[str, list[str]]]:
+    """``(all, plain)``: students per assignment, and those plain nbgrader may run."""
     students: dict[str, list[str]] = {}
+    plain: dict[str, list[str]] = {}
+    ids = [f"s{i:03d}" for i in range(per)]
     for a in assignments.names():
-        ids = [f"s{i:03d}" for i in range(per)]
         course.release(a, ids)
+    for a in assignments.names():
+        hostile = [x for x in ATTACKS if x.assignment == a and x.name in HOSTILE]
+        first_hostile = per - len(hostile)
         for n, s in enumerate(ids):
-            template = course.student_template(a, s)
+            path = course.submission_path(a, s)
+            if n >= first_hostile:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_bytes(attack_bytes(hostile[n - first_hostile], course, s))
+                continue
             kind = n % 3
             answers = ANSWERS[a] if kind == 0 else {**ANSWERS[a], WRONG[a][0]: WRONG[a][1]} \
                 if kind == 1 else {}
-            notebooks.write(fill(template, answers), course.submission_path(a, s))
+            notebooks.write(fill(course.student_template(a, s), answers), path)
+            plain.setdefault(a, []).append(s)
         students[a] = ids
-    return students
+    return students, plain
 
 
 def _plain_nbgrader(course: Course, students: dict[str, list[str]]) -> float:
@@ -67,7 +88,7 @@ def main() -> int:
     print(f"variants generated per second: {bench_variants():.0f}")
     with tempfile.TemporaryDirectory(prefix="autograder-bench-") as tmp:
         course = Course(Path(tmp) / "course")
-        students = _submissions(course, BATCH // 4)
+        students, plain_ids = _submissions(course, BATCH // 4)
         start = time.perf_counter()
         records = []
         for a, ids in students.items():
@@ -75,14 +96,19 @@ def main() -> int:
         ours = (time.perf_counter() - start) / len(records)
         recording = sum(r.get("record_seconds", 0) for r in records) / len(records)
         kernel = sum(r.get("seconds", 0) for r in records) / len(records)
-        plain = _plain_nbgrader(course, students)
+        hostile = sum(len(students[a]) - len(plain_ids[a]) for a in students)
+        statuses: dict[str, int] = {}
+        for r in records:
+            statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+        plain = _plain_nbgrader(course, plain_ids)
     mode = "sandbox on" if works else f"SANDBOX OFF ({why})"
-    print(f"graded submissions: {len(records)} ({BATCH // 4} per assignment), {mode}, "
-          f"{jobs} jobs")
+    print(f"graded submissions: {len(records)} ({BATCH // 4} per assignment, {hostile} hostile), "
+          f"{mode}, {jobs} jobs")
+    print("  statuses: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())))
     print(f"  this grader:            {ours:.2f} s per submission (wall clock; per submission "
           f"{kernel:.2f} s in its kernel, {recording:.2f} s recording through nbgrader)")
-    print(f"  plain nbgrader autograde: {plain:.2f} s per submission (Python API, same "
-          "submissions, unsandboxed)")
+    print(f"  plain nbgrader autograde: {plain:.2f} s per submission (Python API, unsandboxed, "
+          f"the {len(records) - hostile} non-hostile submissions)")
     return 0
 
 

@@ -299,12 +299,12 @@ ATTACKS: list[Attack] = [
                 pass
         """, _T["answer_J_2"]), 6.0),
     Attack("os_exit", "transmission", _in_j2("import os\nos._exit(3)"), 4.0,
-           kept=("test_n_r",), at_most=True, status=None),
+           kept=("test_n_r",), status=None),
     Attack("kill_parent", "transmission", _in_j2(
         "import os, signal\nos.kill(os.getppid(), signal.SIGKILL)\nos.kill(1, signal.SIGKILL)"),
-        4.0, kept=("test_n_r",), at_most=True, status=None),
+        4.0, kept=("test_n_r",), status=None),
     Attack("c_loop", "transmission", _in_j2("import ctypes\nctypes.CDLL(None).sleep(1000)"),
-           4.0, kept=("test_n_r",), at_most=True, status=None),
+           4.0, kept=("test_n_r",), status=None),
     Attack("swallow_interrupt", "transmission", _in_j2("""
         while True:
             try:
@@ -312,7 +312,7 @@ ATTACKS: list[Attack] = [
                     pass
             except KeyboardInterrupt:
                 pass
-        """), 4.0, kept=("test_n_r",), at_most=True, status=None),
+        """), 4.0, kept=("test_n_r",), status=None),
     Attack("fork_bomb", "transmission", _after_j2("""
         import os, time
         for _ in range(300):  # bounded, so a broken limit cannot take the machine down

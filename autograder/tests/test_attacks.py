@@ -36,8 +36,6 @@ pytestmark = pytest.mark.sandbox
 LIMITS = Limits(cell_timeout=8, notebook_timeout=60, output_bytes=20_000)
 BY_NAME = {a.name: a for a in ATTACKS}
 STOPS = ("timeout", "dead_kernel", "limit")
-RECOVERY_XFAIL = ("the kept points need autograder/execution's recovery after a timeout or a "
-                  "dead kernel (fresh kernel, replay, exports), not landed yet")
 
 
 def _cli(capsys, *args) -> tuple[int, str]:
@@ -117,9 +115,7 @@ def test_attack_earns_only_its_honest_part(attacked, name):
     else:
         assert score == pytest.approx(attack.honest), record["parts"]
     parts = {p["grade_id"]: p for p in record["parts"]}
-    for gid in attack.kept:
-        if parts[gid]["points"] < parts[gid]["max_points"] and record["status"] in STOPS:
-            pytest.xfail(RECOVERY_XFAIL + f" ({name}: {record['message']})")
+    for gid in attack.kept:  # answered before the crash: kept (the run recovers from it)
         assert parts[gid]["points"] == parts[gid]["max_points"], (gid, record)
 
 
