@@ -40,6 +40,7 @@ from .sandbox import allocate_uid, kernel_argv, kernel_env, release_uid
 
 _PORTS = {"shell_port": 1, "iopub_port": 2, "stdin_port": 3, "control_port": 4, "hb_port": 5}
 _POLL_MS = 50  # how often a waiting grader looks at whether the kernel process still lives
+_SEND_TIMEOUT_MS = 1000
 
 
 class KernelDied(Exception):
@@ -139,6 +140,9 @@ class Kernel:
         self.ctx.setsockopt(zmq.RCVHWM, 64)
         self.ctx.setsockopt(zmq.LINGER, 0)
         self.ctx.setsockopt(zmq.RECONNECT_IVL, 20)
+        # A DEALER whose connection libzmq has terminated blocks in send() forever (measured):
+        # no send may wait longer than this.
+        self.ctx.setsockopt(zmq.SNDTIMEO, _SEND_TIMEOUT_MS)
         base = f"ipc://{info['ip']}-"
         self._urls = {
             "shell": base + str(info["shell_port"]),
@@ -293,7 +297,20 @@ class Kernel:
 
     # -- messages -------------------------------------------------------------------------
     def send(self, msg_type: str, content: dict[str, Any]) -> str:
-        msg = self.session.send(self.shell, msg_type, content)
+        """Send a request on shell and return its msg_id; never blocks for long.
+
+        If the shell connection is stuck, it is replaced and the request sent once more; if
+        that fails too, the request is lost and the caller's deadline ends the wait.
+        """
+        msg = self.session.msg(msg_type, content)
+        for attempt in range(2):
+            try:
+                self.session.send(self.shell, msg)
+                break
+            except zmq.Again:
+                if attempt == 0:
+                    monitor = next(m for m, c in self._monitors.items() if c == "shell")
+                    self._replace("shell", monitor)
         return msg["header"]["msg_id"]
 
     def recv(self, deadline: float) -> tuple[str, dict[str, Any]] | None:

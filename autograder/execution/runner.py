@@ -382,6 +382,8 @@ class _Run:
                 cell.status = "timeout" if ex.status == "timeout" else "error"
                 cell.message = sentence
                 self.done.remove((index, source))
+            else:
+                sentence += " (run again after a restart)"
             self.failures.append((status, sentence))
             return
 

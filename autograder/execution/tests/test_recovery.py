@@ -8,6 +8,7 @@ out here (unsandboxed runs can), which shows exactly which cells ran in which ke
 
 from __future__ import annotations
 
+import threading
 import time
 
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_raw_cell
@@ -208,3 +209,26 @@ def test_an_internal_error_in_one_item_does_not_lose_the_others(monkeypatch):
     assert results[1].message == "the grader could not run the notebook: RuntimeError: disk full"
     assert results[2].message == "the grader could not run item 2: OSError: no space left"
     assert results[1].export_errors == {"v": "not evaluated: the run failed"}
+
+
+def test_a_shell_channel_libzmq_gave_up_on_cannot_hang_the_grader(monkeypatch):
+    # As if reconnecting were impossible: a DEALER with a terminated connection blocks in
+    # send() forever unless the send has a timeout; the cell's deadline must still end it.
+    monkeypatch.setattr(runner, "MAX_RESTARTS", 0)
+    real_replace = Kernel._replace
+    monkeypatch.setattr(
+        Kernel,
+        "_replace",
+        lambda self, ch, mon: None if ch == "shell" else real_replace(self, ch, mon),
+    )
+    nb = new_notebook(
+        cells=[new_code_cell("raise ValueError('y' * 5_000_000)"), new_code_cell("z = 1")]
+    )
+    done: list[RunResult] = []
+    worker = threading.Thread(
+        target=lambda: done.append(run_notebook(nb, limits=FAST, sandbox=False)), daemon=True
+    )
+    worker.start()
+    worker.join(timeout=30)
+    assert done, "the run hung in a send on a dead shell channel"
+    assert [c.status for c in done[0].cells] == ["error", "timeout"]
