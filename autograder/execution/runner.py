@@ -13,6 +13,22 @@ one for the exports, and the notebook's wall-clock limit covers everything, repl
 so no notebook can make grading take longer than ``notebook_timeout`` plus a few kill-and-reap
 waits of a few seconds each.
 
+Edge cases, each with a status and a sentence (tested in tests/test_recovery.py):
+
+- a kernel that never starts (bad interpreter, broken install): status ``"error"``, "the
+  kernel did not start: it exited with code 1: <its last log line>"; cells ``"not_run"``,
+  exports "not evaluated: ..." (in the sandbox, a sandbox that stopped working raises
+  SandboxUnavailable instead);
+- no code cells: no kernel is started unless there are exports, which then run alone;
+- markdown/raw cells, and stored outputs of any cell, are never read, whatever they hold;
+- a message over the grader's frame cap (``Kernel.frame_limit``): libzmq drops it and the
+  channel is reconnected; the cell's output ends with "(output over N bytes dropped)", and a
+  lost reply (a huge traceback) makes the cell an ``"error"`` saying so, not a timeout;
+- an export value over ``Limits.export_bytes``: that export's error says "the value is larger
+  than N bytes of JSON" (the kernel refuses it, and the grader checks again);
+- in :func:`run_notebooks`, a fault of the grader in one item is that item's status
+  ``"error"`` with a message naming the exception; the other items are unaffected.
+
 Examples
 --------
 >>> import nbformat
