@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-import umsgpack
 from matplotlib.figure import Figure
 
 from solutions import cartesian_ik as ck
@@ -12,25 +11,9 @@ from solutions import dh
 from solutions.figures import cartesian_ik as cf
 from solutions.figures.puma_dh import chain_path, joint_path
 from solutions.scene import scene_bytes
+from solutions.tests.recorded import commands, composed, transforms
 
 SOLS = ck.cartesian_3p3r_ik(ck.EXAM_P_D, ck.EXAM_R_D, ck.EXAM_D_TCP)
-
-
-def commands(vis):
-    return [umsgpack.unpackb(b) for b in vis.window.commands()]
-
-
-def transforms(vis):
-    return {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
-            for c in commands(vis) if c["type"] == "set_transform"}
-
-
-def composed(mats, path):
-    T = np.eye(4)
-    parts = path.split("/")
-    for k in range(1, len(parts) + 1):
-        T = T @ mats.get("/meshcat/" + "/".join(parts[:k]), np.eye(4))
-    return T
 
 
 def test_both_wrists_reach_the_drawn_target_frame():

@@ -4,35 +4,13 @@ import math
 
 import numpy as np
 import pytest
-import umsgpack
 
 from solutions import dh
 from solutions.figures import puma_dh
 from solutions.scene import scene_bytes
+from solutions.tests.recorded import commands, composed, transforms
 
 DIMS = dh.PUMA560_DIMENSIONS
-
-
-def commands(vis):
-    return [umsgpack.unpackb(b) for b in vis.window.commands()]
-
-
-def transforms(vis):
-    """Last set_transform matrix of every path (meshcat sends column-major)."""
-    out = {}
-    for c in commands(vis):
-        if c["type"] == "set_transform":
-            out[c["path"]] = np.array(c["matrix"], dtype=float).reshape(4, 4).T
-    return out
-
-
-def composed(mats, path):
-    """The pose of ``path`` relative to the robot root ``/meshcat/p``."""
-    T = np.eye(4)
-    parts = path.split("/")
-    for k in range(1, len(parts) + 1):
-        T = T @ mats.get("/meshcat/" + "/".join(parts[:k]), np.eye(4))
-    return T
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
