@@ -23,11 +23,12 @@ import autograder
 from autograder.execution import (
     Limits,
     SandboxUnavailable,
+    kernel,
     run_notebook,
     run_notebooks,
+    sandbox,
     sandbox_status,
 )
-from autograder.execution.sandbox import _UID_HIGH, _UID_LOW
 
 pytestmark = pytest.mark.sandbox
 
@@ -204,17 +205,31 @@ def attacks(tmp_path_factory, listener):
             {"v": "v", "w": "w", "bad": "object()", "nan": "float('nan')"},
         ),
     }
-    rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    results = run_notebooks(list(cases.values()), jobs=2, limits=LIMITS)
-    rss_growth_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss_before
-    out = dict(zip(cases, results, strict=True))
-    stopped = [_attack(TIMEOUTS[name]) for name in TIMEOUT_CASES]
-    stopped += [
-        (_nb("a = 1.5", attack, "c = a * 2"), {"a": "a", "c": "c"})
-        for attack, _, _ in RECOVERY.values()
-    ]
-    names = list(TIMEOUT_CASES) + [f"recover_{name}" for name in RECOVERY]
-    out.update(zip(names, run_notebooks(stopped, jobs=2, limits=SHORT), strict=True))
+    # Only the uids of these runs count as leftovers: other graders (another checkout's test
+    # session, say) may run kernels in the same uid range on this machine at the same time.
+    ours: set[int] = set()
+    allocate = sandbox.allocate_uid
+
+    def allocate_and_remember() -> int:
+        uid = allocate()
+        ours.add(uid)
+        return uid
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(sandbox, "allocate_uid", allocate_and_remember)
+        patch.setattr(kernel, "allocate_uid", allocate_and_remember)
+        rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        results = run_notebooks(list(cases.values()), jobs=2, limits=LIMITS)
+        rss_growth_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss_before
+        out = dict(zip(cases, results, strict=True))
+        stopped = [_attack(TIMEOUTS[name]) for name in TIMEOUT_CASES]
+        stopped += [
+            (_nb("a = 1.5", attack, "c = a * 2"), {"a": "a", "c": "c"})
+            for attack, _, _ in RECOVERY.values()
+        ]
+        names = list(TIMEOUT_CASES) + [f"recover_{name}" for name in RECOVERY]
+        out.update(zip(names, run_notebooks(stopped, jobs=2, limits=SHORT), strict=True))
+    assert ours, "the runs allocated no sandbox uid: the leftover check would see nothing"
     left = []
     for p in psutil.process_iter(["cmdline", "uids"]):
         try:
@@ -222,7 +237,7 @@ def attacks(tmp_path_factory, listener):
             uid = p.info["uids"].real if p.info["uids"] else 0
         except psutil.Error:
             continue
-        if MARK in cmd or _UID_LOW <= uid < _UID_HIGH:
+        if MARK in cmd or uid in ours:
             left.append((p.pid, uid, cmd))
     return out, left, rss_growth_kib, secrets
 
