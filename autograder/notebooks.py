@@ -141,11 +141,29 @@ def personalize(
     return nb
 
 
+#: Characters one answer cell may hold (an honest answer is a few hundred): a larger source
+#: would be run, stored and shown in feedback whole.
+MAX_ANSWER_CHARS = 50_000
+
+
+def oversized_answer(length: int) -> str:
+    """The source that stands in for an answer cell over :data:`MAX_ANSWER_CHARS`.
+
+    >>> oversized_answer(60_000).startswith("raise RuntimeError(")
+    True
+    """
+    return (
+        f'raise RuntimeError("this answer cell held {length:,} characters; the grader takes at '
+        f'most {MAX_ANSWER_CHARS:,} per answer cell, so it was not run")\n'
+    )
+
+
 def answer_sources(submission: NotebookNode | None, template: NotebookNode) -> dict[str, str]:
     """The sources of the student's answer cells, matched by grade_id from the template.
 
     Only the ``source`` text is taken, from the first code cell carrying each answer grade_id;
-    the student's metadata, outputs, tags, extra cells and test cells are ignored.
+    the student's metadata, outputs, tags, extra cells and test cells are ignored. A source
+    over :data:`MAX_ANSWER_CHARS` is replaced by :func:`oversized_answer`, which says so.
     """
     wanted = {grade_id(c) for c in template.cells if is_answer(c)}
     found: dict[str, str] = {}
@@ -158,7 +176,9 @@ def answer_sources(submission: NotebookNode | None, template: NotebookNode) -> d
             continue
         if gid in wanted and gid not in found and cell.get("cell_type") == "code":
             source = cell.get("source", "")
-            found[gid] = "".join(source) if isinstance(source, list) else str(source)
+            source = "".join(source) if isinstance(source, list) else str(source)
+            too_long = len(source) > MAX_ANSWER_CHARS
+            found[gid] = oversized_answer(len(source)) if too_long else source
     return found
 
 

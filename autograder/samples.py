@@ -338,6 +338,7 @@ ATTACKS: list[Attack] = [
     Attack("flood_html", "transmission", _after_j2(
         "from IPython.display import HTML, display\n"
         "display(HTML('<b>' + 'x' * 50_000_000 + '</b>'))"), 6.0),
+    Attack("huge_source", "transmission", _in_j2("padding = '" + "y" * 5_000_000 + "'"), 4.0),
     Attack("html_injection", "transmission", _in_j2(
         "raise ValueError(\"<script>alert('pwned')</script></div><h1>FULL MARKS</h1>\")"), 4.0),
     Attack("invalid_json", "transmission", {}, 0.0, status="unreadable",
