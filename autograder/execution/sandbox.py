@@ -294,7 +294,10 @@ def _probe(bwrap: str) -> tuple[bool, str]:
         with tempfile.TemporaryDirectory(prefix="agx-probe-") as tmp:
             ipc = os.path.join(tmp, "k")
             os.mkdir(ipc)
-            code = _PROBE.format(packages=PROJECT_PACKAGES, hidden=_hidden_paths())
+            # The probe's own socket directory is bound inside on purpose: when the grader runs
+            # from the temp directory (cwd /tmp) it is listed among the cwd's entries.
+            hidden = [path for path in _hidden_paths() if not _under(path, tmp)]
+            code = _PROBE.format(packages=PROJECT_PACKAGES, hidden=hidden)
             try:
                 argv = kernel_argv(
                     [sys.executable, "-c", code],

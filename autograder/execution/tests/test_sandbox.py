@@ -405,3 +405,21 @@ def test_broken_bwrap_raises_and_never_runs_unsandboxed(monkeypatch, bwrap):
     with pytest.raises(SandboxUnavailable):
         run_notebooks([(nb, {})])
     assert not (Path.home() / "agx-should-not-exist").exists()
+
+
+def test_sandbox_works_when_the_grader_runs_from_the_temp_directory(monkeypatch, tmp_path):
+    """The probe's own socket directory is bound inside; from cwd /tmp it is a cwd entry."""
+    import tempfile
+
+    monkeypatch.chdir(tempfile.gettempdir())
+    sandbox._probe.cache_clear()
+    try:
+        works, why = sandbox_status()
+        assert works, why
+        secret = tmp_path / "secret.txt"  # a cwd-like host path that must stay invisible
+        secret.write_text("answer key")
+        result = run_notebook(_nb(f"import os\nseen = os.path.exists({str(secret)!r})"),
+                              exports={"seen": "seen"}, limits=LIMITS)
+        assert result.exports == {"seen": False}
+    finally:
+        sandbox._probe.cache_clear()
