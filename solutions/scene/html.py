@@ -1,0 +1,153 @@
+"""Export a recorded scene: the site fragment, the standalone iframe, notebook display."""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+import html as html_lib
+import itertools
+import json
+import os
+from pathlib import Path
+
+import meshcat
+
+from .recorder import _recorder
+
+#: The viewer bundle shipped with meshcat (three.js r132, msgpack, dat.gui).
+VIEWER_JS = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+#: Set to ``"site"`` by the book's Sphinx extension: :func:`show` then emits site fragments.
+BOOK_ENV = "ROBOTICS1_SCENES"
+_counter = itertools.count(1)  # scene ids unique within a page
+
+
+def _payload(vis: meshcat.Visualizer) -> list[str]:
+    return [base64.b64encode(b).decode("ascii") for b in _recorder(vis).commands()]
+
+
+def scene_bytes(vis: meshcat.Visualizer) -> int:
+    """Bytes a scene adds to its page: the length of its :func:`scene_html` fragment.
+
+    Example
+    -------
+    >>> from solutions.scene import draw_box, new_scene
+    >>> vis = new_scene()
+    >>> before = scene_bytes(vis)
+    >>> draw_box(vis["box"], (0.2, 0.2, 0.2))
+    >>> 300 < scene_bytes(vis) - before < 900
+    True
+    """
+    return len(scene_html(vis).encode("utf-8"))
+
+
+# Standalone mode: one viewer filling its iframe, so meshcat's own window-sized layout is right.
+_BOOTSTRAP = (
+    "var s=window.meshcatScenes[0],p=document.getElementById(s.id);p.textContent='';"
+    "var v=new MeshCat.Viewer(p);"
+    "s.commands.forEach(function(c){var b=atob(c),a=new Uint8Array(b.length);"
+    "for(var i=0;i<b.length;i++)a[i]=b.charCodeAt(i);v.handle_command_bytearray(a);});"
+    "v.set_3d_pane_size();"  # applies a camera fov set by the commands
+)
+
+
+def scene_html(
+    vis: meshcat.Visualizer,
+    height: int = 420,
+    caption: str | None = None,
+    standalone: bool = False,
+) -> str:
+    """An HTML fragment showing the recorded scene.
+
+    Site mode (default): a ``<figure>`` holding the viewer's ``<div>`` and an inline
+    ``<script>`` pushing ``{id, commands}`` (base64 msgpack strings) onto
+    ``window.meshcatScenes``; the site's ``_static/meshcat-scenes.js`` decodes them with
+    ``atob`` and feeds a ``MeshCat.Viewer``. Standalone mode: an ``<iframe srcdoc>`` that inlines
+    the viewer bundle and the loader, for notebooks opened outside the site (~1.1 MB).
+
+    Parameters
+    ----------
+    vis
+        A visualizer made by :func:`new_scene`.
+    height
+        Height of the viewer in CSS pixels (its width follows the page).
+    caption
+        Optional plain-text caption under the scene (HTML-escaped).
+    standalone
+        Inline the viewer so the fragment works without the site's ``_static``.
+
+    Example
+    -------
+    >>> from solutions.scene import new_scene
+    >>> vis = new_scene()
+    >>> frag = scene_html(vis, height=300, caption="x < y")
+    >>> "height:300px" in frag, "x &lt; y" in frag, "window.meshcatScenes" in frag
+    (True, True, True)
+    >>> "<iframe" in scene_html(vis, standalone=True)
+    True
+    >>> scene_html(vis, height=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: height must be a positive number of pixels, got 0
+    """
+    if not isinstance(height, int) or height <= 0:
+        raise ValueError(f"height must be a positive number of pixels, got {height!r}")
+    commands = _payload(vis)
+    digest = hashlib.sha1("".join(commands).encode("ascii")).hexdigest()[:10]
+    scene_id = f"meshcat-{digest}-{next(_counter)}"
+    register = (
+        "<script>(window.meshcatScenes=window.meshcatScenes||[]).push("
+        + json.dumps({"id": scene_id, "commands": commands}, separators=(",", ":"))
+        + ");</script>"
+    )
+    pane = (
+        f'<div class="meshcat-frame" style="position:relative;width:100%;height:{height}px">'
+        f'<div class="meshcat-pane" id="{scene_id}" style="width:100%;height:100%">'
+        "3D scene (needs JavaScript and the site's meshcat viewer)</div></div>"
+    )
+    cap = f"<figcaption>{html_lib.escape(caption)}</figcaption>" if caption else ""
+    if not standalone:
+        return f'<figure class="meshcat-scene">{pane}{cap}</figure>{register}'
+    doc = (
+        "<!DOCTYPE html><html><head><meta charset=utf-8>"
+        "<style>html,body{margin:0;height:100%;overflow:hidden}</style></head><body>"
+        + pane.replace(f"height:{height}px", "height:100%")
+        + register
+        + "<script>"
+        + VIEWER_JS.read_text(encoding="utf-8")
+        + "</script>"
+        + "<script>"
+        + _BOOTSTRAP
+        + "</script></body></html>"
+    )
+    srcdoc = doc.replace("&", "&amp;").replace('"', "&quot;")
+    return (
+        f'<figure class="meshcat-scene meshcat-standalone"><iframe srcdoc="{srcdoc}" '
+        f'style="width:100%;height:{height}px;border:none"></iframe>{cap}</figure>'
+    )
+
+
+def show(
+    vis: meshcat.Visualizer,
+    height: int = 420,
+    caption: str | None = None,
+    standalone: bool | None = None,
+):
+    """Display a scene in a notebook cell (the last expression of the cell).
+
+    ``standalone=None`` picks site mode when the book build runs the notebook (its Sphinx
+    extension sets ``ROBOTICS1_SCENES=site`` for the kernels) and standalone mode otherwise,
+    so the same chapter works on the site and in a student's Jupyter.
+
+    Example
+    -------
+    >>> from solutions.scene import new_scene
+    >>> vis = new_scene()
+    >>> out = show(vis, standalone=False)
+    >>> type(out).__name__, out.data.startswith('<figure class="meshcat-scene">')
+    ('HTML', True)
+    """
+    from IPython.display import HTML
+
+    if standalone is None:
+        standalone = os.environ.get(BOOK_ENV) != "site"
+    return HTML(scene_html(vis, height=height, caption=caption, standalone=standalone))
