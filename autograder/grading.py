@@ -150,11 +150,10 @@ def prepare(course: Course, assignment: str, student: str, rng: np.random.Genera
             job.status, job.message = _raw_notebook(raw)
             job.status = job.status or "graded"
             if job.status == "graded":
-                try:
-                    submission = notebooks.read(path)
+                try:  # the bytes already read, not the file a second time
+                    submission = notebooks.parse(raw, path.name)
                 except ValueError as exc:
-                    job.status, job.message = "unreadable", str(exc).replace(str(path),
-                                                                             path.name)
+                    job.status, job.message = "unreadable", str(exc)
     answers = notebooks.answer_sources(submission, template)
     if submission is not None and not answers:
         other = _other_assignment(submission, assignment)

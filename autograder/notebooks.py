@@ -81,13 +81,22 @@ def params_source(assignment: str, params: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def parse(raw: bytes, name: str) -> NotebookNode:
+    """A notebook from its file's bytes, as nbformat 4 (a clear ValueError naming ``name``)."""
+    try:
+        return nbformat.reads(raw.decode("utf-8"), as_version=NB_VERSION)
+    except Exception as exc:  # nbformat (and the decoder) raise many kinds
+        raise ValueError(f"{name}: not a readable notebook ({type(exc).__name__}: "
+                         f"{str(exc)[:200]})") from None
+
+
 def read(path: Path | str) -> NotebookNode:
     """Read a notebook as nbformat 4 (a clear ValueError for anything unreadable)."""
     try:
-        return nbformat.read(str(path), as_version=NB_VERSION)
-    except Exception as exc:  # nbformat raises many kinds
-        raise ValueError(f"{path}: not a readable notebook ({type(exc).__name__}: "
-                         f"{str(exc)[:200]})") from None
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{path}: not a readable notebook ({exc.strerror or exc})") from None
+    return parse(raw, str(path))
 
 
 def write(nb: NotebookNode, path: Path | str) -> Path:
