@@ -71,7 +71,7 @@ def positive_scalar(name: str, value: Any) -> Any:
         return value
     if isinstance(value, np.ndarray):
         if np.any(value <= 0):
-            raise ValueError(f"{name} must be positive, got {value[value <= 0][0]} in {name}")
+            raise ValueError(f"{name} must be positive, got an entry {value[value <= 0][0]}")
         return value
     if value <= 0:
         raise ValueError(f"{name} must be positive, got {value}")

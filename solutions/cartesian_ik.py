@@ -76,7 +76,6 @@ def cartesian_3p3r_table(d_tcp: Any) -> dh.DHTable:
 def forward_kinematics(q: Any, d_tcp: Any):
     """Direct kinematics ``0T6(q)`` (4x4) of the 3P-3R robot: numeric, or sympy for symbols.
 
-    >>> from solutions.transforms import wrap_angle
     >>> q = [1.6061, 2.0, 5.1061, np.pi, 3 * np.pi / 4, np.pi / 4]
     >>> forward_kinematics(q, 0.15)[:3, 3].round(4)
     array([5. , 2. , 1.5])
