@@ -4,8 +4,10 @@ Every number on the course site and in every answer key is computed here. Module
 
 - :mod:`solutions.transmission` — gear trains, optimal reduction ratio (Exercise 1);
 - :mod:`solutions.transforms` — elementary homogeneous transforms, rotation checks, angle text;
-- :mod:`solutions.dh` — classical Denavit-Hartenberg kinematics and frame checks (Exercise 2);
+- :mod:`solutions.dh` — classical Denavit-Hartenberg kinematics: rows, tables, transforms;
+- :mod:`solutions.dh_frames` — whether a drawing of frames follows the DH rules (Exercise 2);
 - :mod:`solutions.workspace` — planar nR workspaces (Exercise 3);
-- :mod:`solutions.cartesian_ik` — the 3P-3R robot with spherical wrist (Exercise 4);
+- :mod:`solutions.cartesian_robot` — the 3P-3R robot with spherical wrist: table, direct kinematics;
+- :mod:`solutions.cartesian_ik` — its inverse kinematics and wrist singularity (Exercise 4);
 - :mod:`solutions.scene` — meshcat scenes recorded without a server, for the static site.
 """

@@ -35,16 +35,17 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import sympy
 
 from solutions import dh
 from solutions._validate import (
     ROTATION_TOL,
     finite_array,
-    is_symbolic,
     positive_scalar,
     rotation_matrix,
 )
+
+# The robot itself lives in its own module; cartesian_ik.forward_kinematics stays its name too.
+from solutions.cartesian_robot import cartesian_3p3r_table, forward_kinematics  # noqa: F401
 from solutions.transforms import wrap_angle
 
 #: The exam's data for part b.
@@ -58,36 +59,6 @@ EXAM_R_D = (
 
 #: ``|s5|`` at or below which the wrist counts as singular (a pure number).
 SINGULAR_TOL = 1e-9
-
-
-def cartesian_3p3r_table(d_tcp: Any) -> dh.DHTable:
-    """The robot's DH table (joints ``"PPPRRR"``), with tool distance ``d_tcp`` > 0 (m).
-
-    >>> cartesian_3p3r_table(0.15).joints
-    'PPPRRR'
-    """
-    d_tcp = positive_scalar("d_tcp", d_tcp)
-    half_pi = sympy.pi / 2 if is_symbolic(d_tcp) else math.pi / 2
-    return dh.DHTable.from_rows(
-        [
-            (-half_pi, 0, 0, 0, "P"),
-            (-half_pi, 0, 0, -half_pi, "P"),
-            (0, 0, 0, 0, "P"),
-            (-half_pi, 0, 0, 0, "R"),
-            (half_pi, 0, 0, 0, "R"),
-            (0, 0, d_tcp, 0, "R"),
-        ]
-    )
-
-
-def forward_kinematics(q: Any, d_tcp: Any):
-    """Direct kinematics ``0T6(q)`` (4x4) of the 3P-3R robot: numeric, or sympy for symbols.
-
-    >>> q = [1.6061, 2.0, 5.1061, np.pi, 3 * np.pi / 4, np.pi / 4]
-    >>> forward_kinematics(q, 0.15)[:3, 3].round(4)
-    array([5. , 2. , 1.5])
-    """
-    return dh.forward_kinematics(cartesian_3p3r_table(d_tcp), q)
 
 
 def wrist_singularity_measure(R: Any) -> float:

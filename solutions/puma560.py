@@ -5,8 +5,8 @@ Figure 2 from its dimensions alone (shoulder offset D, upper arm A, elbow offset
 to the wrist centre, tool length C to the point between the jaws), places the frames 0..6
 where the figure draws them, and moves the robot by turning each physical joint about its
 axis, carrying everything beyond it along (a product of rotations about lines, no DH
-parameters). It is the independent side of a check: :func:`solutions.dh.judge_drawing` judges
-its frames, and :func:`solutions.dh.dh_parameters_from_frames` reads the DH table back.
+parameters). It is the independent side of a check: :func:`solutions.dh_frames.judge_drawing` judges
+its frames, and :func:`solutions.dh_frames.dh_parameters_from_frames` reads the DH table back.
 
 World frame: the drawing's base frame, origin at the shoulder where the axes of joints 1 and
 2 cross, ``z`` up, the arm stretched out along ``+y``, the upper arm offset to the ``-x``

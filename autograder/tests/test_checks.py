@@ -144,7 +144,7 @@ def test_an_honest_verdict_earns_its_points_on_both_kinds_of_drawing(planted, rn
 def test_a_planted_drawing_is_a_plausible_puma_drawing():
     """Only the named rule is broken: every frame orthonormal and on the robot (within the
     planted amount of the correct frame), and only one frame differs from the correct one."""
-    from solutions import dh
+    from solutions import dh_frames
 
     module = registry.get("puma_dh").module
     for v in _puma_variants(True, count=8):
@@ -158,5 +158,6 @@ def test_a_planted_drawing_is_a_plausible_puma_drawing():
             assert np.isclose(np.linalg.det(T[:3, :3]), 1.0)
         i = moved[0]
         assert np.linalg.norm(shown[i][:3, 3] - correct[i][:3, 3]) <= max(
-            dh.PLANT_AMOUNTS["origin_off"], 1e-9) + 1e-9
-        assert dh.judge_drawing(correct, module.drawing.joint_axes(v["params"]["q_shown"])).ok
+            dh_frames.PLANT_AMOUNTS["origin_off"], 1e-9) + 1e-9
+        axes = module.drawing.joint_axes(v["params"]["q_shown"])
+        assert dh_frames.judge_drawing(correct, axes).ok

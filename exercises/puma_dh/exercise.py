@@ -3,11 +3,11 @@
 The exam asks first to *verify* the frames drawn in its Figure 2. Each student gets a drawing
 of the Puma in their own configuration (a picture in the notebook and a 3D scene beside it):
 about half the class a correct DH assignment, the others one with a single planted error
-(:func:`solutions.dh.plant_error`). They answer ``dh_ok`` and, when False, ``dh_error =
-(frame, rule)`` with the rule one of :data:`solutions.dh.DH_RULES`; then the table and the
+(:func:`solutions.dh_frames.plant_error`). They answer ``dh_ok`` and, when False, ``dh_error =
+(frame, rule)`` with the rule one of :data:`solutions.dh_frames.DH_RULES`; then the table and the
 joint values of the correct assignment (for a broken drawing: with its error repaired). The
 variant carries the drawn frames (``frames_shown``), so anyone can re-check a verdict with
-:func:`solutions.dh.judge_drawing`; the key is that judgement, not the draw's own record.
+:func:`solutions.dh_frames.judge_drawing`; the key is that judgement, not the draw's own record.
 
 The DH table is checked by meaning: a row is right when it produces the same link transform as
 the reference row for several random joint values and link dimensions (the real Puma 560 ones
@@ -41,7 +41,7 @@ from autograder.protocol import (
     table_export,
 )
 from autograder.settings import TRANSFORM_TOL, TYPED_TOL
-from solutions import dh
+from solutions import dh, dh_frames
 from solutions.transforms import angle_distance, angle_text
 
 from . import drawing, feedback
@@ -104,11 +104,11 @@ def draw(rng: np.random.Generator) -> dict[str, Any]:
 
 def _planted(frames: list[np.ndarray], rng: np.random.Generator) -> list[np.ndarray]:
     """The drawing with one error at a (rule, frame) drawn among those that can be planted."""
-    candidates = [(rule, link) for rule in dh.DH_RULES for link in range(len(frames))]
+    candidates = [(rule, link) for rule in dh_frames.DH_RULES for link in range(len(frames))]
     for i in rng.permutation(len(candidates)):
         rule, link = candidates[int(i)]
         try:
-            return dh.plant_error(frames, rule, link)
+            return dh_frames.plant_error(frames, rule, link)
         except ValueError:  # that rule cannot be broken alone at that frame
             continue
     raise BadVariant("no error can be planted in this drawing")
@@ -120,7 +120,7 @@ def key(p: dict[str, Any]) -> dict[str, Any]:
     table = dh.puma560_exam_table(*sp.symbols(" ".join(DIMENSIONS), positive=True))
     rows = [[str(r.alpha), str(r.a), str(r.d), str(sp.Symbol(f"q{i}") + r.theta)]
             for i, r in enumerate(table, start=1)]
-    verdict = dh.judge_drawing(p["frames_shown"], drawing.joint_axes(p["q_shown"]))
+    verdict = dh_frames.judge_drawing(p["frames_shown"], drawing.joint_axes(p["q_shown"]))
     error = None if verdict.answer is None else [int(verdict.answer[0]), verdict.answer[1]]
     return {"dh_ok": verdict.ok, "dh_error": error, "dh": rows,
             "q": [float(x) for x in p["q_shown"]]}
@@ -298,7 +298,7 @@ def feedback_drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list
 
 
 def exam_sheet(variant: dict[str, Any]) -> str:
-    rules = ", ".join(f"`{r}`" for r in dh.DH_RULES)
+    rules = ", ".join(f"`{r}`" for r in dh_frames.DH_RULES)
     return f"""\
 The picture shows the Puma 560 with link frames drawn on it, in two views; A..E are the
 (positive) link distances. Verify whether the frame assignment satisfies the classical DH

@@ -191,7 +191,7 @@ def puma560_scene(
     at the shoulder, the ground grid is the floor). The frames drawn are those link frames, or
     ``drawn_frames`` when given: a drawing to judge, e.g. the frames of
     :class:`solutions.puma560.Puma560` or one with an error planted by
-    :func:`solutions.dh.plant_error`. Each drawn frame hangs under the node of its link, so
+    :func:`solutions.dh_frames.plant_error`. Each drawn frame hangs under the node of its link, so
     it still moves with that link in :func:`puma560_joint_sweep`.
 
     Parameters

@@ -14,7 +14,7 @@ from typing import Any
 
 import sympy
 
-from solutions import dh
+from solutions import dh, dh_frames
 from solutions.transforms import angle_text
 
 __all__ = ["dh_table_html", "dh_check_html", "dh_drawing_html", "length_text"]
@@ -27,11 +27,11 @@ def _html_table(header: Sequence[str], rows: Sequence[Sequence[str]], caption: s
             f"<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
 
 
-def dh_check_html(checks: Sequence[dh.LinkCheck]) -> str:
-    """The two DH rules for every link (from :func:`solutions.dh.check_dh_assignment`) as HTML.
+def dh_check_html(checks: Sequence[dh_frames.LinkCheck]) -> str:
+    """The two DH rules for every link (:func:`solutions.dh_frames.check_dh_assignment`), HTML.
 
     >>> table = dh.puma560_exam_table(**dh.PUMA560_DIMENSIONS)
-    >>> checks = dh.check_dh_assignment(dh.link_frames(table, dh.PUMA560_SHOWN_Q))
+    >>> checks = dh_frames.check_dh_assignment(dh.link_frames(table, dh.PUMA560_SHOWN_Q))
     >>> out = dh_check_html(checks)
     >>> out.count("<tr>"), out.count("✔")
     (7, 12)
@@ -141,17 +141,19 @@ def dh_table_html(
     return _html_table(header, rows, caption)
 
 
-def dh_drawing_html(verdict: dh.DrawingVerdict, caption: str = "DH rules, frame by frame") -> str:
-    """A drawing's verdict (:func:`solutions.dh.judge_drawing`) as HTML, one row per frame.
+def dh_drawing_html(
+    verdict: dh_frames.DrawingVerdict, caption: str = "DH rules, frame by frame"
+) -> str:
+    """A drawing's verdict (:func:`solutions.dh_frames.judge_drawing`) as HTML, one row per frame.
 
     Columns: ``z_i`` on the axis of joint ``i+1``, ``x_i ⟂ z_{i−1}``, ``x_i`` meets
-    ``z_{i−1}``, and the broken rule in the vocabulary of :data:`solutions.dh.DH_RULES`
+    ``z_{i−1}``, and the broken rule in the vocabulary of :data:`solutions.dh_frames.DH_RULES`
     (``—`` where a rule does not apply).
 
     >>> from solutions.puma560 import Puma560
     >>> robot = Puma560()
-    >>> planted = dh.plant_error(robot.frames(), "origin_off", 3)
-    >>> out = dh_drawing_html(dh.judge_drawing(planted, robot.joint_axes()))
+    >>> planted = dh_frames.plant_error(robot.frames(), "origin_off", 3)
+    >>> out = dh_drawing_html(dh_frames.judge_drawing(planted, robot.joint_axes()))
     >>> out.count("<tr>"), out.count("✘"), "<td>origin_off</td>" in out
     (8, 1, True)
     """

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from solutions import dh
+from solutions import dh, dh_frames
 from solutions.figures import puma_dh
 from solutions.figures.dh_chain import chain_path, joint_path
 from solutions.scene import scene_bytes
@@ -95,7 +95,7 @@ def test_drawn_frames_are_drawn_where_they_are_given():
     robot = Puma560()
     turns = np.array([0.3, -0.2, 0.5, 1.0, 0.7, -0.4])
     q = np.add(dh.PUMA560_SHOWN_Q, turns)
-    planted = dh.plant_error(robot.frames(turns), "origin_off", 3, amount=0.1)
+    planted = dh_frames.plant_error(robot.frames(turns), "origin_off", 3, amount=0.1)
     mats = transforms(puma_dh.puma560_scene(q, drawn_frames=planted, pedestal=0.5))
     lift = np.eye(4)
     lift[2, 3] = 0.5

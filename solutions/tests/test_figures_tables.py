@@ -5,7 +5,7 @@ import math
 import pytest
 import sympy
 
-from solutions import dh
+from solutions import dh, dh_frames
 from solutions.figures import tables
 from solutions.puma560 import Puma560
 
@@ -17,7 +17,7 @@ def test_dh_check_table_marks_a_broken_rule():
     frames[4] = frames[4].copy()
     # O4 slides along z4, off the common normal: x4 misses z3 by 5 cm, and O5 stays on z4.
     frames[4][:3, 3] += frames[4][:3, 2] * 0.05
-    checks = dh.check_dh_assignment(frames)
+    checks = dh_frames.check_dh_assignment(frames)
     out = tables.dh_check_html(checks)
     assert [c.ok for c in checks] == [True, True, True, False, True, True]
     assert out.count("✘") == 1 and "x4 does not meet z3" in out
@@ -42,7 +42,7 @@ def cells(out: str, row: int) -> list[str]:
 
 def test_read_back_lengths_are_named_by_the_symbolic_table_not_by_their_value():
     # A = B = 0.4318 on the real robot: only the symbolic table can tell d4 is B
-    table, q = dh.dh_parameters_from_frames(Puma560().frames())
+    table, q = dh_frames.dh_parameters_from_frames(Puma560().frames())
     out = tables.dh_table_html(table, q, DIMS, labels=SYMBOLS)
     assert cells(out, 2)[2:4] == ["A = 0.4318", "D = 0.15005"]
     assert cells(out, 4)[2:4] == ["0", "B = 0.4318"]
@@ -69,7 +69,7 @@ def test_lengths_print_every_digit_they_have(x, text):
 def test_drawing_table_names_the_broken_rule_in_its_row():
     robot = Puma560()
     for rule, link in (("z_not_joint_axis", 2), ("x_not_common_normal", 4), ("origin_off", 1)):
-        verdict = dh.judge_drawing(dh.plant_error(robot.frames(), rule, link),
+        verdict = dh_frames.judge_drawing(dh_frames.plant_error(robot.frames(), rule, link),
                                    robot.joint_axes())
         out = tables.dh_drawing_html(verdict)
         assert cells(out, link + 1)[4] == rule
@@ -77,5 +77,5 @@ def test_drawing_table_names_the_broken_rule_in_its_row():
         # after it, only a turned z_link shows again: x_{link+1} is no longer normal to it
         after = {r - 1: cells(out, r)[4] for r in range(link + 2, 8) if cells(out, r)[4]}
         assert after == ({link + 1: "x_not_common_normal"} if rule == "z_not_joint_axis" else {})
-    clean = tables.dh_drawing_html(dh.judge_drawing(robot.frames(), robot.joint_axes()))
+    clean = tables.dh_drawing_html(dh_frames.judge_drawing(robot.frames(), robot.joint_axes()))
     assert "✘" not in clean and clean.count("✔") == 6 + 6 + 6

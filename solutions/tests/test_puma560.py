@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from solutions import dh
+from solutions import dh, dh_frames
 from solutions.puma560 import DIMENSIONS, OUT, SIDE, UP, Puma560
 
 SHOWN_Q = np.array(dh.PUMA560_SHOWN_Q)
@@ -35,14 +35,14 @@ def test_model_frames_follow_dh_on_the_model_axes(seed):
     for _ in range(20):
         robot = random_robot(rng)
         turns = rng.uniform(-math.pi, math.pi, 6)
-        verdict = dh.judge_drawing(robot.frames(turns), robot.joint_axes(turns))
+        verdict = dh_frames.judge_drawing(robot.frames(turns), robot.joint_axes(turns))
         assert verdict.ok and verdict.answer is None, verdict.message
         assert [f.z_on_axis for f in verdict.frames] == [True] * 6 + [None]
 
 
 def test_table_and_joint_values_read_back_from_the_drawn_pose_are_the_exam_ones():
     robot = Puma560()
-    table, q = dh.dh_parameters_from_frames(robot.frames())
+    table, q = dh_frames.dh_parameters_from_frames(robot.frames())
     exam = dh.puma560_exam_table(**DIMENSIONS)
     for got, want in zip(table, exam, strict=True):
         for name in ("alpha", "a", "d"):
