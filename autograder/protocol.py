@@ -6,6 +6,7 @@ name, and nothing inside the folder repeats it::
     exercises/<name>/
         <name>.ipynb       the nbgrader source notebook (instructor version)
         exercise.py        this protocol (may import sibling modules: ``from . import drawing``)
+        checks.py          the graded checks, one per part (see below)
         tests/samples.py   honest and wrong answers the test suite grades (optional)
 
 ``exercise.py`` defines, at module level:
@@ -31,7 +32,10 @@ name, and nothing inside the folder repeats it::
     What the sandboxed kernel exports (Python snippets whose last line is an expression, e.g.
     the student's function called on probe inputs drawn from ``rng``) and what only the grader
     keeps (the probes' expected results).
-checks, one per graded part, each decorated with :func:`check`::
+and ``checks.py`` holds the checks, one per graded part, each decorated with :func:`check`
+(in the order of the parts). The practice notebooks carry ``checks.py`` and what it imports
+for their self-check, so it must not import ``exercise.py`` nor a solver that gives the answers
+away: what a check needs of the key or of hidden probes comes from the variant and the plan::
 
     @check("test_n_r", points=2.0, title="a) reduction ratio n_r")
     def n_r(answers: Answers) -> Verdict: ...

@@ -25,6 +25,9 @@ from .protocol import Param, Part
 
 #: Where the exercise folders live: ``exercises/<name>/exercise.py`` beside ``<name>.ipynb``.
 EXERCISES_DIR = Path(__file__).resolve().parent.parent / "exercises"
+#: The graded checks of an exercise, beside exercise.py: what practice notebooks carry (so it
+#: must not import exercise.py, the variant draw and key).
+CHECKS_FILE = "checks.py"
 #: grade_id of the locked cell that holds a student's parameters (first code cell).
 PARAMS_CELL = "params"
 #: A folder name that is also a valid nbgrader assignment and Python identifier.
@@ -44,6 +47,7 @@ class Exercise:
     name: str
     folder: Path
     module: ModuleType
+    checks_module: ModuleType
     parts: tuple[Part, ...]
     checks: tuple[Callable, ...]
 
@@ -111,22 +115,29 @@ def _load(folder: Path) -> Exercise:
     if not NAME.match(name):
         raise ExerciseError(f"{folder}: an exercise folder's name must be a letter then letters, "
                             "digits or _ (it is the nbgrader assignment name)")
+    if not (folder / CHECKS_FILE).is_file():
+        raise ExerciseError(f"{folder}: {CHECKS_FILE} is missing (the graded checks, one @check "
+                            "per part)")
     module_name = f"autograder_exercise_{name}"
     # A package whose __path__ is the folder: exercise.py may import its siblings relatively.
     spec = importlib.util.spec_from_file_location(
         module_name, folder / "exercise.py", submodule_search_locations=[str(folder)])
     module = importlib.util.module_from_spec(spec)
     sys.modules[module_name] = module
+    where = folder / "exercise.py"
     try:
         spec.loader.exec_module(module)
+        where = folder / CHECKS_FILE
+        checks = importlib.import_module(f"{module_name}.{CHECKS_FILE[:-3]}")
     except Exception as exc:
-        sys.modules.pop(module_name, None)
-        raise ExerciseError(f"{folder / 'exercise.py'} does not load: "
-                            f"{type(exc).__name__}: {exc}") from exc
-    return _validated(name, folder, module)
+        for loaded in [m for m in sys.modules if m == module_name or
+                       m.startswith(module_name + ".")]:
+            sys.modules.pop(loaded, None)
+        raise ExerciseError(f"{where} does not load: {type(exc).__name__}: {exc}") from exc
+    return _validated(name, folder, module, checks)
 
 
-def _validated(name: str, folder: Path, module: ModuleType) -> Exercise:
+def _validated(name: str, folder: Path, module: ModuleType, checks_module: ModuleType) -> Exercise:
     where = folder / "exercise.py"
     for attr, kind in _REQUIRED.items():
         if not isinstance(getattr(module, attr, None), kind):
@@ -139,8 +150,10 @@ def _validated(name: str, folder: Path, module: ModuleType) -> Exercise:
     if set(module.EXAM) != set(module.PARAMS):
         raise ExerciseError(f"{where}: EXAM must give exactly the PARAMS "
                             f"({', '.join(module.PARAMS)})")
-    checks = sorted((fn for fn in vars(module).values() if callable(fn) and hasattr(fn, "part")
-                     and getattr(fn, "__module__", None) == module.__name__),
+    where = folder / CHECKS_FILE
+    checks = sorted((fn for fn in vars(checks_module).values() if callable(fn)
+                     and hasattr(fn, "part")
+                     and getattr(fn, "__module__", None) == checks_module.__name__),
                     key=lambda fn: fn.__code__.co_firstlineno)
     if not checks:
         raise ExerciseError(f"{where}: no check (a function decorated with @check)")
@@ -150,7 +163,7 @@ def _validated(name: str, folder: Path, module: ModuleType) -> Exercise:
         raise ExerciseError(f"{where}: two checks share a grade id ({', '.join(ids)})")
     if not (folder / f"{name}.ipynb").is_file():
         raise ExerciseError(f"{folder}: the source notebook {name}.ipynb is missing")
-    return Exercise(name, folder, module, parts, tuple(checks))
+    return Exercise(name, folder, module, checks_module, parts, tuple(checks))
 
 
 @cache

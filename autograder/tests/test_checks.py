@@ -75,7 +75,7 @@ def test_dh_offsets_move_q_and_bad_entries_are_safe(rng):
 
 
 def test_ik_sets_modulo_two_pi_any_order():
-    same_set = registry.get("cartesian_ik").module.same_set
+    same_set = registry.get("cartesian_ik").checks_module.same_set
 
     a = [[1, 2, 3, math.pi, 3 * math.pi / 4, math.pi / 4], [1, 2, 3, 0, -3 * math.pi / 4, 0.5]]
     b = [[1, 2, 3, 0, 5 * math.pi / 4, 0.5 + 2 * math.pi], [1, 2, 3, -math.pi, 3 * math.pi / 4,

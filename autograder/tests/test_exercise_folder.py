@@ -159,7 +159,7 @@ def test_unknown_and_invalid_definitions_are_named():
         registry.get("nope")
     assert not registry.problems()
     with pytest.raises(ExerciseError, match="TITLE is missing"):
-        registry._validated("x", FIXTURE, type(sys)("fake"))  # an empty module
+        registry._validated("x", FIXTURE, type(sys)("fake"), type(sys)("fake"))  # empty modules
 
 
 @pytest.mark.parametrize("name", registry.names())

@@ -27,7 +27,7 @@ def test_stress_reports_a_failing_variant(tmp_path, monkeypatch, capsys):
     """A broken reference (here: the checks' expected n_r off by 10 %) is named per variant."""
     from autograder.registry import get
 
-    t = get("transmission").module
+    t = get("transmission").checks_module
     real = t.relative_error
     monkeypatch.setattr(t, "relative_error", lambda v, e: real(v, 1.1 * e))
     code = cli.main(["--course", str(tmp_path / "c"), "stress", "transmission", "--count", "3",

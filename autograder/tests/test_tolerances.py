@@ -84,10 +84,14 @@ def _computed(offset: float, part: str, rng) -> bool:
 
 
 def _transform(entry: str, rng) -> bool:
-    """Row 1 of the DH table with a = ``entry`` (m) still gives the reference frames."""
+    """Row 1 of the DH table with d = ``entry`` (m) still gives the reference frames.
+
+    d, not a: d moves the origin along z by exactly d whatever the joint angle, while a's
+    offset a (cos q, sin q) splits into entries each under the tolerance near q = 45 degrees
+    (1.1e-6 then passed on ~1 % of random plans)."""
     v = exam_variant("puma_dh")
     table = [row[:] for row in v["answers"]["dh"]]
-    table[0][1] = entry
+    table[0][2] = entry
     return _points(v, {"dh": table, "q": v["params"]["q_shown"]}, "test_dh", rng) == 3.0
 
 
@@ -114,7 +118,7 @@ EDGES: list[tuple[str, str, Callable, Callable]] = [
     ("COMPUTED_TOL", "ik() at the singularity, q1 0.9e-4 / 1.1e-4 off",
      lambda rng: _computed(0.9e-4, "test_ik_singular", rng),
      lambda rng: _computed(1.1e-4, "test_ik_singular", rng)),
-    ("TRANSFORM_TOL", "a_1 = 0.9e-6 / 1.1e-6 instead of 0",
+    ("TRANSFORM_TOL", "d_1 = 0.9e-6 / 1.1e-6 instead of 0",
      lambda rng: _transform("0.0000009", rng), lambda rng: _transform("0.0000011", rng)),
 ]
 

@@ -11,23 +11,11 @@ a) loses exactly a)'s points.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from autograder.protocol import (
-    Answers,
-    BadVariant,
-    Param,
-    Plan,
-    Unreadable,
-    Verdict,
-    check,
-    fmt,
-    number_export,
-    relative_error,
-)
+from autograder.protocol import BadVariant, Param, Plan, number_export
 from autograder.settings import REL_TOL
 from solutions import transmission
 
@@ -82,50 +70,6 @@ def key(p: dict[str, Any]) -> dict[str, float]:
 def plan(variant: dict[str, Any], rng: np.random.Generator) -> Plan:
     """The three answer variables as floats; nothing private."""
     return Plan({name: number_export(name) for name in ("n_r", "J_2", "ddtheta_2_max")})
-
-
-def _own_n_r(answers: Answers) -> float | None:
-    """The student's n_r when it is a usable ratio (for follow-through credit)."""
-    try:
-        n_r = answers.number("n_r")
-    except Unreadable:
-        return None
-    return n_r if n_r > 0 and math.isfinite(n_r) else None
-
-
-def _judge(answers: Answers, name: str, carried: Any = None) -> Verdict:
-    """Right within REL_TOL; else, with ``carried(n_r)``, right for the student's own n_r."""
-    try:
-        value = answers.number(name)
-    except Unreadable as exc:
-        return Verdict(0.0, f"{name}: no usable answer ({exc}).")
-    expected = answers.key[name]
-    err = relative_error(value, expected)
-    if err <= REL_TOL:
-        return Verdict(1.0, f"{name} = {fmt(value)}: right.")
-    own = _own_n_r(answers) if carried else None
-    if own is not None and relative_error(value, float(carried(own))) <= REL_TOL:
-        return Verdict(1.0, f"{name} = {fmt(value)}: right for your n_r (follow-through credit).")
-    return Verdict(0.0, f"{name} = {fmt(value)}: wrong, expected {fmt(expected)} "
-                        f"(off by {100 * err:.3g} %).")
-
-
-@check("test_n_r", points=2.0, title="a) reduction ratio n_r")
-def n_r(answers: Answers) -> Verdict:
-    return _judge(answers, "n_r")
-
-
-@check("test_J_2", points=2.0, title="b) optimal load inertia J_2")
-def J_2(answers: Answers) -> Verdict:
-    return _judge(answers, "J_2",
-                  lambda n: transmission.optimal_load_inertia(answers.params["J_m"], n))
-
-
-@check("test_ddtheta_2_max", points=2.0, title="c) maximum link acceleration")
-def ddtheta_2_max(answers: Answers) -> Verdict:
-    p = answers.params
-    return _judge(answers, "ddtheta_2_max",
-                  lambda n: transmission.max_link_acceleration(p["tau_m"], p["J_m"], n))
 
 
 def feedback_drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[str, str]]:
