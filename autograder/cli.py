@@ -118,8 +118,11 @@ def _grading_commands(sub) -> None:
     s.add_argument("--seed", required=True)
     s.add_argument("--out", required=True, type=Path)
 
-    s = sub.add_parser("practice", help="the public practice notebooks (visible tests only)")
+    s = sub.add_parser("practice", help="public practice sets that check their own answers")
     s.add_argument("--out", type=Path, default=Path("book/practice"))
+    s.add_argument("--count", type=int, default=None,
+                   help="practice sets per exercise (default: 3)")
+    s.add_argument("assignments", nargs="*", help="only these exercises (default: all)")
 
 
 def _bar(total: int, desc: str):
@@ -220,9 +223,10 @@ def _exam(args: argparse.Namespace) -> int:
 
 
 def _practice(args: argparse.Namespace) -> int:
-    from .practice import write_practice
+    from .practice import DEFAULT_COUNT, write_practice
 
-    for path in write_practice(args.out):
+    count = DEFAULT_COUNT if args.count is None else args.count
+    for path in write_practice(args.out, count, args.assignments or None):
         print(path)
     return 0
 

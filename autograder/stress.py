@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import checks, notebooks, registry
+from .checks.run import evaluate_exports
 from .course import Course
 from .variants import make_variant
 
@@ -66,15 +67,7 @@ def run_in_process(nb, exports: dict[str, str]) -> tuple[dict, dict, list[str]]:
                 exec(compile(cell.source, f"<cell {index}>", "exec"), namespace)  # noqa: S102
             except Exception as exc:  # noqa: BLE001 - recorded, like a kernel would
                 errors.append(f"cell {index}: {type(exc).__name__}: {exc}")
-        exported, export_errors = {}, {}
-        for name, source in exports.items():
-            *body, last = source.rstrip().splitlines()
-            try:
-                scope = namespace
-                exec("\n".join(body), scope)  # noqa: S102
-                exported[name] = json.loads(json.dumps(eval(last, scope)))  # noqa: S307
-            except Exception as exc:  # noqa: BLE001
-                export_errors[name] = f"{type(exc).__name__}: {exc}"
+        exported, export_errors = evaluate_exports(exports, namespace)
     plt.close("all")
     return exported, export_errors, errors
 

@@ -18,13 +18,13 @@ True
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from .. import registry
-from ..protocol import Answers, PartResult, Plan, Verdict
+from ..protocol import Answers, PartResult, Plan
+from .run import run_checks
 
 
 def plan(variant: dict[str, Any], rng: np.random.Generator) -> Plan:
@@ -39,29 +39,11 @@ def plan(variant: dict[str, Any], rng: np.random.Generator) -> Plan:
 def grade(
     variant: dict[str, Any], exported: dict[str, Any], errors: dict[str, str], private: dict
 ) -> list[PartResult]:
-    """One :class:`PartResult` per graded part, in the exercise's order.
-
-    A check's fraction is clamped to [0, 1] and scaled by the part's points; a check that
-    raises is a grader fault, reported in that part (0 points) without stopping the others.
-    """
+    """One :class:`PartResult` per graded part, in the exercise's order (see
+    :func:`autograder.checks.run.run_checks`: clamped fractions, a raising check costs only its
+    own part)."""
     exercise = registry.get(variant["assignment"])
-    answers = Answers(variant, exported, errors, private)
-    results = []
-    for fn in exercise.checks:
-        part = fn.part
-        try:
-            verdict = fn(answers)
-            if not isinstance(verdict, Verdict):
-                raise TypeError(f"the check returned a {type(verdict).__name__}, not a Verdict")
-        except Exception as exc:  # noqa: BLE001 - one check never stops the others
-            verdict = Verdict(0.0, f"{part.title}: the grader's check failed "
-                                   f"({type(exc).__name__}: {str(exc)[:200]}); tell your "
-                                   "instructor.")
-        fraction = float(verdict.fraction)
-        fraction = min(max(fraction, 0.0), 1.0) if math.isfinite(fraction) else 0.0
-        results.append(PartResult(part.grade_id, round(fraction * part.points, 6), part.points,
-                                  verdict.message))
-    return results
+    return run_checks(exercise.checks, Answers(variant, exported, errors, private))
 
 
 __all__ = ["grade", "plan"]

@@ -19,14 +19,8 @@ import numpy as np
 
 from .. import registry
 from ..variants import answer_key
-from . import grade, plan
-
-
-def _evaluate(source: str, namespace: dict[str, Any]) -> Any:
-    *body, last = source.rstrip().splitlines()
-    scope = dict(namespace)
-    exec("\n".join(body), scope)  # noqa: S102 - instructor notebook, trusted
-    return json.loads(json.dumps(eval(last, scope)))  # noqa: S307 - idem
+from . import plan
+from .run import judge
 
 
 def _exercise(grade_id: str, namespace: dict[str, Any]) -> registry.Exercise:
@@ -52,13 +46,7 @@ def check(grade_id: str, namespace: dict[str, Any]) -> str:
                "generator_version": exercise.version, "params": params,
                "answers": answer_key(exercise.name, params)}
     p = plan(variant, np.random.default_rng())
-    exported, errors = {}, {}
-    for name, source in p.exports.items():
-        try:
-            exported[name] = _evaluate(source, namespace)
-        except Exception as exc:  # noqa: BLE001 - becomes the part's message
-            errors[name] = f"{type(exc).__name__}: {exc}"
-    result = next(r for r in grade(variant, exported, errors, p.private)
+    result = next(r for r in judge(exercise.checks, variant, p, namespace)
                   if r.grade_id == grade_id)
     assert result.points == result.max_points, result.message
     return result.message

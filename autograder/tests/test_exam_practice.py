@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from autograder import cli, notebooks
-from autograder.practice import practice_notebook
+from autograder import cli
+from autograder.practice import DEFAULT_COUNT, notebook_payload, practice_notebook
 from autograder.registry import names
 from autograder.variants import make_variant
 
@@ -37,15 +37,13 @@ def test_exam_sheet_and_key(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("assignment", names())
-def test_practice_notebooks(tmp_path, assignment):
+def test_practice_notebooks_hold_no_solution_hidden_test_or_output(tmp_path, assignment):
     from autograder.course import Course
 
-    nb = practice_notebook(assignment, Course(tmp_path / "c"))
+    nb = practice_notebook(assignment, 1, DEFAULT_COUNT, Course(tmp_path / "c"))
     text = "\n".join(c.source for c in nb.cells)
-    assert not _solution_and_hidden_lines(assignment) & _text_lines(text)
-    assert "BEGIN HIDDEN" not in text and "autograder" not in text
+    packed = "\n".join(notebook_payload(nb)["modules"].values())
+    for where in (text, packed):
+        assert not _solution_and_hidden_lines(assignment) & _text_lines(where)
+        assert "BEGIN HIDDEN" not in where and "autograder.checks.selfcheck" not in where
     assert all(not c.outputs for c in nb.cells if c.cell_type == "code")
-    committed = REPO / "book" / "practice" / f"{assignment}.ipynb"
-    if committed.exists():  # the committed copy is what the command makes
-        ours = notebooks.read(committed)
-        assert [c.source for c in ours.cells] == [c.source for c in nb.cells]

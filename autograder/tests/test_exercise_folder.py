@@ -118,16 +118,23 @@ def test_a_broken_folder_is_named_and_the_others_still_work(repo, tmp_path):
     broken = repo / "exercises" / "broken_one"
     broken.mkdir()
     (broken / "exercise.py").write_text("TITLE = 'no checks here'\n")
+    (broken / "checks.py").write_text("")
+    unchecked = repo / "exercises" / "unchecked"  # a whole definition without its checks.py
+    shutil.copytree(repo / "exercises" / "transmission", unchecked)
+    (unchecked / "transmission.ipynb").rename(unchecked / "unchecked.ipynb")
+    (unchecked / "checks.py").unlink()
     try:
         done = _run(repo, "--course", tmp_path / "c", "assignments")
         assert done.returncode == 1
         assert "broken_one" in done.stderr
         assert "ORDER is missing or is not of type int" in done.stderr
-        assert "gearbox" in done.stdout.split()
+        assert "unchecked: checks.py is missing" in done.stderr
+        assert "gearbox" in done.stdout.split() and "unchecked" not in done.stdout.split()
         done = _run(repo, "--course", tmp_path / "c", "release", "broken_one", "--student", "x")
         assert done.returncode == 1 and "broken_one" in done.stderr
     finally:
         shutil.rmtree(broken)
+        shutil.rmtree(unchecked)
 
 
 def test_points_live_on_the_checks(tmp_path):

@@ -12,7 +12,7 @@ import pytest
 
 from autograder import checks, notebooks, registry
 from autograder.course import Course
-from autograder.practice import practice_notebook
+from autograder.practice import DEFAULT_COUNT, practice_notebook, practice_variant
 from autograder.stress import run_in_process
 
 from .fixtures.samples import NAMES, fill, honest, honest_numpy
@@ -28,7 +28,7 @@ def course(tmp_path_factory) -> Course:
 
 def _student_notebooks(course: Course, name: str) -> dict:
     return {"release": course.student_template(name, "ann"),
-            "practice": practice_notebook(name, course)}
+            "practice": practice_notebook(name, 1, DEFAULT_COUNT, course)}
 
 
 def _test_cells(nb) -> list[int]:
@@ -51,9 +51,7 @@ def test_honest_answers_pass_the_visible_checks_and_the_grader(course, name, sty
 
 
 def _practice_variant(name: str) -> dict:
-    from autograder.variants import PRACTICE_SEED, PRACTICE_STUDENT, make_variant
-
-    return make_variant(PRACTICE_SEED, name, PRACTICE_STUDENT)
+    return practice_variant(name, 1)
 
 
 @pytest.mark.parametrize("name", NAMES)

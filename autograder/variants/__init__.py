@@ -18,7 +18,6 @@ True
 from ..protocol import BadVariant
 from .generator import (
     PRACTICE_SEED,
-    PRACTICE_STUDENT,
     answer_key,
     exam_variant,
     make_variant,
@@ -27,7 +26,6 @@ from .generator import (
 
 __all__ = [
     "PRACTICE_SEED",
-    "PRACTICE_STUDENT",
     "BadVariant",
     "answer_key",
     "exam_variant",

@@ -16,9 +16,8 @@ from .. import registry
 from ..protocol import BadVariant
 from ..settings import MAX_DRAWS
 
-#: The fixed public variant of the practice notebooks on the site.
+#: The public seed of the practice sets (student ids ``practice-1``, ``practice-2``, ...).
 PRACTICE_SEED = "public-practice"
-PRACTICE_STUDENT = "practice"
 
 
 def variant_rng(

@@ -194,25 +194,40 @@ def test_first_scene_of_every_chapter_becomes_visible_and_drawn(site, server, br
 
 
 def test_practice_notebooks_in_the_site_hold_no_solution_or_hidden_test(site):
-    """What a student downloads from the site: the public practice copies, and nothing more."""
+    """What a student downloads from the site: the public practice sets, and nothing more; what
+    they carry packed (the checks' modules) holds no solution, hidden test or solver either."""
+    import solutions
+    from autograder.practice import ENGINE_MODULES, notebook_payload
+
     downloads = sorted((site / "_downloads").rglob("*.ipynb"))
     names = sorted(p.name for p in downloads)
     expected = sorted(p.name for p in (ROOT / "book" / "practice").glob("*.ipynb"))
     assert names == expected, f"downloadable notebooks {names}, practice notebooks {expected}"
     for nb in downloads:
         text = nb.read_text(encoding="utf-8")
-        for marker in (*HIDDEN_MARKERS, "autograder.checks"):
+        data = notebook_payload(text)
+        sources = "\n".join(data["modules"].values())
+        for marker in (*HIDDEN_MARKERS, "autograder.checks.selfcheck"):
             assert marker not in text, f"{nb.relative_to(site)} contains {marker!r}"
+            assert marker not in sources, f"{nb.relative_to(site)} packs {marker!r}"
+        carried = {m.split(".", 1)[1] for m in data["modules"] if data["modules"][m]}
+        allowed = {*ENGINE_MODULES, "exercise.checks",
+                   *(f"solutions.{m}" for m in solutions.PRACTICE_MODULES)}
+        assert carried <= allowed, f"{nb.name} packs {carried - allowed}"
+        assert data["variant"]["student"].startswith("practice-")
 
 
-def test_every_chapter_links_its_practice_notebook(site):
+def test_every_chapter_links_its_practice_sets(site):
     for chapter in sorted((site / "book" / "chapters").glob("*.html")):
         links = [a["href"] for a in _soup(chapter).find_all("a", href=True)
                  if a["href"].endswith(".ipynb") and "_downloads/" in a["href"]]
-        assert len(links) == 1, f"{chapter.name}: practice download links {links}"
         stem = chapter.stem.split("_", 1)[1]  # 01_transmission -> transmission
-        assert links[0].endswith(f"/{stem}.ipynb"), f"{chapter.name} links {links[0]}"
-        assert (chapter.parent / unquote(links[0])).resolve().is_file()
+        sets = sorted((ROOT / "book" / "practice").glob(f"{stem}-practice-*.ipynb"))
+        assert len(sets) >= 2, f"{stem}: practice sets {sets}"
+        assert sorted(unquote(h).rsplit("/", 1)[1] for h in links) == [s.name for s in sets], (
+            f"{chapter.name} links {links}")
+        for href in links:
+            assert (chapter.parent / unquote(href)).resolve().is_file()
 
 
 def _soup(path: Path) -> BeautifulSoup:

@@ -1,0 +1,257 @@
+"""Practice sets that check their own answers (:mod:`autograder.practice`).
+
+Every practice set on the site is executed in a kernel where nothing of this repository can be
+imported, with right, wrong and no answers; its self-check must say right and wrong where the
+grader does, with the same points per part as the sandboxed grader given the same plan.
+"""
+
+from __future__ import annotations
+
+import re
+import textwrap
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from types import SimpleNamespace
+
+import nbformat
+import pytest
+
+import solutions
+from autograder import checks, notebooks, registry
+from autograder.execution import run_notebooks
+from autograder.practice import (
+    DEFAULT_COUNT,
+    PracticeError,
+    bundle,
+    notebook_payload,
+    payload,
+    practice_plan,
+    practice_variant,
+    write_practice,
+)
+from autograder.variants import exam_variant
+
+from .fixtures.samples import NAMES, WRONG, WRONG_LOSS, fill, honest, honest_numpy, wrong
+
+REPO = Path(__file__).resolve().parents[2]
+SITE_SETS = sorted((REPO / "book" / "practice").glob("*-practice-*.ipynb"))
+#: Solver modules that would answer a graded notebook: never packed.
+SOLVERS = {"solutions.cartesian_ik", "solutions.dh_frames", "solutions.workspace",
+           "solutions.puma560", "solutions.scene"}
+#: First cell of an executed copy: the repository's packages cannot be imported (as for a
+#: student who downloaded only the notebook), and the cell proves it.
+NO_REPO = '''\
+import sys
+class _NoRepo:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in {"solutions", "autograder", "exercises"}:
+            raise ModuleNotFoundError(f"No module named {name!r} (blocked by the test)")
+for _m in [m for m in sys.modules if m.split(".")[0] in {"solutions", "autograder"}]:
+    del sys.modules[_m]
+sys.meta_path.insert(0, _NoRepo())
+try:
+    import solutions
+    print("solutions IS importable")
+except ModuleNotFoundError:
+    print("solutions is not importable")
+'''
+LINE = re.compile(r"^Self-check, (.+?): (right|partly right|wrong), ([\d.]+) of ([\d.]+) points?\.",
+                  re.M)
+
+
+#: The answers each set is executed with (see :func:`_answers`).
+KINDS = ("honest", "numpy", "wrong", "untouched")
+
+
+def _assignment(path: Path) -> str:
+    return path.name.split("-practice-")[0]
+
+
+def _set(path: Path) -> int:
+    return int(path.stem.rsplit("-", 1)[1])
+
+
+# ---------------------------------------------------------------- what is packed
+@pytest.mark.parametrize("name", registry.names())
+def test_a_bundle_carries_the_checks_and_no_solver(name):
+    found = bundle(registry.get(name))
+    carried = {m.split(".", 1)[1] for m, src in found.modules.items() if src}
+    assert {"exercise.checks", "autograder.checks.practice_check"} <= carried
+    assert "exercise.exercise" not in carried and not carried & SOLVERS
+    allowed = {f"solutions.{m}" for m in solutions.PRACTICE_MODULES}
+    assert {m for m in carried if m.startswith("solutions.")} <= allowed
+    text = "\n".join(found.modules.values())
+    for banned in ("def cartesian_3p3r_ik", "def judge_drawing", "def planar_radii",
+                   "def plant_error", "BEGIN SOLUTION", "import registry"):
+        assert banned not in text, banned
+    # every first-party import points into the private package
+    assert not re.search(r"^\s*from (autograder|solutions)[. ]", text, re.M)
+
+
+def _folder(tmp_path: Path, checks_source: str, **siblings: str) -> SimpleNamespace:
+    folder = tmp_path / "ex"
+    folder.mkdir()
+    (folder / "checks.py").write_text(textwrap.dedent(checks_source))
+    (folder / "exercise.py").write_text("def key(p):\n    return {}\n")
+    for name, source in siblings.items():
+        (folder / f"{name}.py").write_text(textwrap.dedent(source))
+    return SimpleNamespace(folder=folder)
+
+
+@pytest.mark.parametrize("source, named", [
+    ("from .exercise import key\n", "exercise.exercise"),
+    ("from . import exercise\n", "exercise.exercise"),
+    ("from solutions.cartesian_ik import cartesian_3p3r_ik\n", "solutions.cartesian_ik"),
+    ("from solutions import dh_frames\n", "solutions.dh_frames"),
+    ("from autograder import registry\n", "autograder.registry"),
+    ("from autograder.checks import grade\n", "from the package autograder.checks"),
+    ("import solutions.dh\n", "write `from solutions.dh import"),
+    ("from . import helper\n", "solutions.workspace"),  # through a sibling
+])
+def test_checks_that_would_carry_a_solver_are_refused_with_the_module_named(
+        tmp_path, source, named):
+    ex = _folder(tmp_path, source, helper="from solutions.workspace import planar_radii\n")
+    with pytest.raises(PracticeError, match=re.escape(named)):
+        bundle(ex)
+
+
+def test_a_sibling_module_and_what_it_imports_travel(tmp_path):
+    ex = _folder(tmp_path, "from . import helper\nfrom autograder.protocol import Verdict\n",
+                 helper="import math\nfrom solutions.dh import dh_transform\n")
+    found = bundle(ex)
+    assert {"_selfcheck.exercise.helper", "_selfcheck.solutions.dh",
+            "_selfcheck.solutions._validate"} <= set(found.modules)
+    assert "from _selfcheck.solutions.dh import dh_transform" in found.modules[
+        "_selfcheck.exercise.helper"]
+    assert found.modules["_selfcheck.solutions"] == ""  # packages are empty: no __init__ code
+    assert {"numpy", "sympy"} <= found.requires and "math" not in found.requires
+
+
+# ---------------------------------------------------------------- the sets
+def test_the_site_has_the_sets_the_command_makes(tmp_path):
+    """``practice --out book/practice`` with its default count made the committed copies."""
+    written = write_practice(tmp_path)
+    assert [p.name for p in sorted(written)] == [p.name for p in SITE_SETS], (
+        "run: python -m autograder practice --out book/practice")
+    for ours in sorted(written):
+        assert notebooks.read(ours) == notebooks.read(REPO / "book" / "practice" / ours.name), (
+            f"{ours.name} is stale: run python -m autograder practice --out book/practice")
+    site = {p.name: p for p in SITE_SETS}
+    for ours in written:  # what the set carries is its own variant's key and plan
+        name, k = _assignment(ours), _set(ours)
+        assert notebook_payload(notebooks.read(site[ours.name])) == payload(
+            practice_variant(name, k))
+    again = write_practice(tmp_path)  # unchanged content: files left alone
+    assert all(p.stat().st_mtime_ns == q.stat().st_mtime_ns
+               for p, q in zip(sorted(written), sorted(again), strict=True))
+    with pytest.raises(ValueError, match="at least 1"):
+        write_practice(tmp_path, 0)
+
+
+@pytest.mark.parametrize("name", registry.names())
+def test_practice_sets_are_public_stable_and_distinct(name):
+    first = payload(practice_variant(name, 1))
+    assert first == payload(practice_variant(name, 1))  # probes too: a set is reproducible
+    params = [practice_variant(name, k)["params"] for k in range(1, DEFAULT_COUNT + 1)]
+    assert all(params.count(p) == 1 for p in params)
+    assert exam_variant(name)["params"] not in params
+    assert first["variant"]["answers"] == registry.get(name).key(first["variant"]["params"])
+
+
+# ---------------------------------------------------------------- executed, without the repo
+def _answers(path: Path, kind: str) -> dict[str, str]:
+    name = _assignment(path)
+    v = practice_variant(name, _set(path))
+    if kind == "untouched":
+        return {}
+    return {"honest": honest, "numpy": honest_numpy, "wrong": wrong}[kind](name, v)
+
+
+def _execute(path: Path, kind: str, tmp: Path):
+    from nbclient import NotebookClient
+
+    nb = fill(notebooks.read(path), _answers(path, kind))
+    nb.cells.insert(0, nbformat.v4.new_code_cell(NO_REPO))
+    run_dir = tmp / f"{path.stem}-{kind}"
+    run_dir.mkdir()
+    NotebookClient(nb, timeout=120, allow_errors=True,
+                   resources={"metadata": {"path": str(run_dir)}}).execute()
+    return nb
+
+
+def _stdout(cell) -> str:
+    return "".join(o.get("text", "") for o in cell.get("outputs", [])
+                   if o.get("output_type") == "stream")
+
+
+def _self_checked(nb, name: str) -> dict[str, tuple[str, float, float]]:
+    """grade_id -> (word, points, of) from the notebook's total cell."""
+    titles = {p.title: p.grade_id for p in registry.get(name).parts}
+    total = next(c for c in nb.cells if c.get("id") == "practice-total")
+    found = {titles[m[1]]: (m[2], float(m[3]), float(m[4])) for m in LINE.finditer(
+        _stdout(total))}
+    assert set(found) == set(titles.values()), _stdout(total)
+    return found
+
+
+@pytest.fixture(scope="module")
+def executed(tmp_path_factory):
+    """Every site set executed with honest answers (plain and numpy), a wrong one and none
+    (4 kernels at a time)."""
+    tmp = tmp_path_factory.mktemp("practice-runs")
+    jobs = [(p, kind) for p in SITE_SETS for kind in KINDS]
+    with ThreadPoolExecutor(4) as pool:
+        runs = list(pool.map(lambda job: _execute(*job, tmp), jobs))
+    return dict(zip(jobs, runs, strict=True))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", SITE_SETS, ids=[p.stem for p in SITE_SETS])
+def test_a_site_set_says_right_and_wrong_without_the_repository(executed, path):
+    name = _assignment(path)
+    assert name in NAMES, f"{name} has no sample answers to practise with"
+    for kind in KINDS:
+        nb = executed[path, kind]
+        assert "solutions is not importable" in _stdout(nb.cells[0]), _stdout(nb.cells[0])
+        setup = next(c for c in nb.cells if c.get("id") == "practice-self-check")
+        assert "Self-check ready" in _stdout(setup), setup.outputs
+        verdicts = _self_checked(nb, name)
+        if kind in ("honest", "numpy"):
+            assert all(w == "right" and p == top for w, p, top in verdicts.values()), verdicts
+        elif kind == "wrong":
+            part = WRONG[name][2]
+            word, points, top = verdicts[part]
+            assert word != "right" and points == top - WRONG_LOSS[name], verdicts
+            assert all(v[0] == "right" for g, v in verdicts.items() if g != part), verdicts
+        else:
+            assert all(w == "wrong" and p == 0 for w, p, _ in verdicts.values()), verdicts
+        for cell in nb.cells:  # each test cell also says its own part's verdict
+            if notebooks.is_test(cell):
+                gid = notebooks.grade_id(cell)
+                assert f": {verdicts[gid][0]}, " in _stdout(cell).split("\n")[0], (
+                    gid, _stdout(cell))
+
+
+@pytest.mark.slow
+@pytest.mark.sandbox
+def test_the_self_check_and_the_grader_give_the_same_points_per_part(executed):
+    """The same answers, graded by the sandboxed grader with the set's plan and by the
+    notebook's self-check in its own kernel: the same points for every part."""
+    items, keys = [], []
+    for (path, kind), _ in sorted(executed.items(), key=lambda kv: (kv[0][0].name, kv[0][1])):
+        name, variant = _assignment(path), practice_variant(_assignment(path), _set(path))
+        graded = fill(notebooks.read(path), _answers(path, kind))
+        graded.cells = [c for c in graded.cells if "practice" not in c.metadata.get("tags", [])]
+        items.append((notebooks.for_execution(graded), practice_plan(variant).exports))
+        keys.append((path, kind, name, variant))
+    runs = run_notebooks(items, jobs=4)
+    disagree = []
+    for (path, kind, name, variant), run in zip(keys, runs, strict=True):
+        assert run.status == "ok", (path.name, kind, run.message)
+        parts = checks.grade(variant, run.exports, run.export_errors,
+                             practice_plan(variant).private)
+        mine = _self_checked(executed[path, kind], name)
+        for part in parts:
+            if (part.points, part.max_points) != mine[part.grade_id][1:]:
+                disagree.append((path.name, kind, part.grade_id, part.points, mine[part.grade_id]))
+    assert disagree == []
