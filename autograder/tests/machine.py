@@ -8,9 +8,22 @@ chromium. ``make test-fast`` deselects both, and the header then says what is mi
 
 from __future__ import annotations
 
+import contextlib
 import shutil
+from collections.abc import Iterator
 
 import pytest
+
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",  # we run as root in CI
+    "--enable-unsafe-swiftshader",  # WebGL on the CPU; --use-gl=swiftshader renders blank
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
 
 
 def _sandbox() -> tuple[bool, str]:
@@ -40,3 +53,27 @@ def pytest_collection_modifyitems(session, config, items) -> None:
         pytest.exit(f"the selected tests need {' and '.join(missing)}: run `make "
                     "system-packages` as root (apt-get install -y chromium bubblewrap), or "
                     "`make test-fast` to test without them", returncode=1)
+
+
+@contextlib.contextmanager
+def launched_chromium() -> Iterator:
+    """Debian's chromium driven by playwright (never a downloaded browser), closed after use."""
+    from playwright.sync_api import sync_playwright
+
+    executable = shutil.which("chromium")
+    if executable is None:
+        pytest.fail("Debian chromium is not installed (apt-get install chromium)")
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """One chromium for the whole session: the site's and the feedback pages' browser tests
+    (playwright's sync API cannot drive two at once)."""
+    with launched_chromium() as b:
+        yield b

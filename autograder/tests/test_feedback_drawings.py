@@ -275,12 +275,10 @@ def test_feedback_pages_hold_the_drawings(tmp_path):
 
 
 # ---------------------------------------------------------------- browser
-@pytest.fixture(scope="module")
-def chromium():
-    from book.tests.conftest import launched_chromium
-
-    with launched_chromium() as b:
-        yield b
+@pytest.fixture
+def chromium(browser):
+    """The session's one chromium (autograder.tests.machine)."""
+    return browser
 
 
 def _drawn(png: bytes) -> float:

@@ -67,12 +67,10 @@ def pages(tmp_path_factory) -> SimpleNamespace:
     return SimpleNamespace(course=course, records=records, paths=paths, sizes=sizes)
 
 
-@pytest.fixture(scope="module")
-def chromium():
-    from book.tests.conftest import launched_chromium
-
-    with launched_chromium() as b:
-        yield b
+@pytest.fixture
+def chromium(browser):
+    """The session's one chromium (autograder.tests.machine)."""
+    return browser
 
 
 # ---------------------------------------------------------------- measures

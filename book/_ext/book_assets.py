@@ -136,6 +136,32 @@ def _copy_assets(app: Sphinx, exception: Exception | None) -> None:
     _copy(MATHJAX_ROOT.parent / "LICENSE", static / "mathjax" / "LICENSE")
     for src in MESHCAT_FILES:
         _copy(src, static / "meshcat" / src.name)
+    _drop_stale_downloads(Path(app.outdir) / "_downloads", app.env.dlfiles)
+
+
+def _drop_stale_downloads(downloads: Path, dlfiles) -> list[Path]:
+    """Remove what no page links any more: Sphinx only ever adds to ``_downloads``, so a
+    renamed or removed practice set would stay downloadable from an incremental build.
+
+    >>> import tempfile
+    >>> d = Path(tempfile.mkdtemp())
+    >>> for name in ("a/kept.ipynb", "b/old.ipynb"):
+    ...     (d / name).parent.mkdir(); _ = (d / name).write_text("{}")
+    >>> [p.name for p in _drop_stale_downloads(d, {"x": ({"doc"}, "a/kept.ipynb")})]
+    ['old.ipynb']
+    >>> sorted(p.name for p in d.rglob("*"))
+    ['a', 'kept.ipynb']
+    """
+    if not downloads.is_dir():
+        return []
+    kept = {downloads / dest for _, dest in dlfiles.values()}
+    dropped = [f for f in sorted(downloads.rglob("*")) if f.is_file() and f not in kept]
+    for f in dropped:
+        f.unlink()
+    for folder in sorted((p for p in downloads.rglob("*") if p.is_dir()), reverse=True):
+        if not any(folder.iterdir()):
+            folder.rmdir()
+    return dropped
 
 
 def setup(app: Sphinx) -> dict:

@@ -2,31 +2,24 @@
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import http.server
 import os
-import shutil
 import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+# One chromium for the whole session, shared with the autograder's browser tests (playwright's
+# sync API runs one at a time): the ``browser`` fixture lives in the machine plugin.
+from autograder.tests.machine import CHROMIUM_ARGS, launched_chromium  # noqa: F401
+
 ROOT = Path(__file__).resolve().parents[2]
 #: The built site: ``_build/html`` (``make book``), or a build elsewhere named by BOOK_SITE
 #: (e.g. ``jupyter-book build . --path-output /tmp/x`` -> ``BOOK_SITE=/tmp/x/_build/html``).
 SITE = Path(os.environ.get("BOOK_SITE") or ROOT / "_build" / "html")
 SCREENSHOTS = SITE.parent / "screenshots"
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",  # we run as root in CI
-    "--enable-unsafe-swiftshader",  # WebGL on the CPU; --use-gl=swiftshader renders blank
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 
 
 def site_pages() -> list[str]:
@@ -66,29 +59,6 @@ def server(site: Path) -> Iterator[str]:
         httpd.shutdown()
         httpd.server_close()
         thread.join(timeout=5)
-
-
-@contextlib.contextmanager
-def launched_chromium() -> Iterator:
-    """Debian's chromium driven by playwright (never a downloaded browser), closed after use."""
-    from playwright.sync_api import sync_playwright
-
-    executable = shutil.which("chromium")
-    if executable is None:
-        pytest.fail("Debian chromium is not installed (apt-get install chromium)")
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
-        try:
-            yield b
-        finally:
-            b.close()
-
-
-@pytest.fixture(scope="session")
-def browser():
-    """One chromium for the session's site tests."""
-    with launched_chromium() as b:
-        yield b
 
 
 @pytest.fixture(scope="session")
