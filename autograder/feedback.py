@@ -19,6 +19,28 @@ from . import registry
 from .course import Course, CourseError
 
 _REMOTE = re.compile(r"<script[^>]+src=\"https?://[^\"]*\"[^>]*>\s*</script>", re.S)
+#: Added to every page: pictures shrink to the column (a student's drawing is 1080 px wide and
+#: made the page scroll sideways), long code scrolls inside its block, tables get rules.
+STYLE = """<style id="autograder-feedback">
+img { max-width: 100%; height: auto; }
+pre { white-space: pre; overflow-x: auto; max-width: 100%; }
+.jp-RenderedMarkdown table, .feedback-drawing table { border-collapse: collapse; }
+.jp-RenderedMarkdown th, .jp-RenderedMarkdown td { border: 1px solid #bbb; padding: 0.2em 0.6em; }
+</style>"""
+
+
+def polished(html: str) -> str:
+    """The page without remote scripts, with :data:`STYLE` before ``</head>`` (once).
+
+    >>> polished('<head><script src="https://cdn.x/y.js"></script></head>').count("<style")
+    1
+    >>> "cdn.x" in polished('<head><script src="https://cdn.x/y.js"></script></head>')
+    False
+    """
+    html = _REMOTE.sub("", html)
+    if 'id="autograder-feedback"' not in html:
+        html = html.replace("</head>", STYLE + "\n</head>", 1)
+    return html
 
 
 def _api(course: Course):
@@ -53,7 +75,7 @@ def generate(
             raise CourseError(f"feedback for {student}/{assignment} failed: "
                               f"{(result.get('error') or result.get('log') or '')[-1500:]}")
         html = path.read_text()
-        cleaned = _REMOTE.sub("", html)
+        cleaned = polished(html)
         if cleaned != html:
             path.write_text(cleaned)
         written.append(path)

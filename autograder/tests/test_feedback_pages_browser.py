@@ -273,7 +273,7 @@ def test_scene_and_text_measures_see_a_blank_or_missing_scene(pages, chromium, t
     blank = _variant_page(pages, tmp_path, a, "blank-scene",
                           lambda h: re.sub(r'srcdoc="[^"]*"', f'srcdoc="{_attr(canvas)}"', h))
     stripped = _variant_page(pages, tmp_path, a, "no-scene",
-                             lambda h: re.sub(r'<figure class="meshcat-scene.*?</figure><p>.*?</p>',
+                             lambda h: re.sub(r'<figure class="meshcat-scene.*?</figure>',
                                               "", h, flags=re.S))
     with opened(chromium, blank) as page:
         drawn = scene_drawn(page, timeout_ms=1_500)
@@ -284,3 +284,11 @@ def test_scene_and_text_measures_see_a_blank_or_missing_scene(pages, chromium, t
     assert f"row {row} of your table" not in text
     assert f"row {row} is wrong" in text  # the grader's sentence stays: only the drawing went
 
+
+@pytest.mark.parametrize("a", ASSIGNMENTS)
+def test_a_page_fits_the_window_without_sideways_scrolling(pages, chromium, a):
+    """At 1000 px, nothing widens the page (pictures shrink, long code scrolls in its box)."""
+    with opened(chromium, pages.paths[a]["bob"]) as page:
+        width = page.evaluate("document.documentElement.scrollWidth")
+        inner = page.evaluate("window.innerWidth")
+    assert width <= inner, f"{a}: the page is {width} px wide in a {inner} px window"

@@ -13,7 +13,6 @@ with the first row where they part (see ``feedback_drawings`` in :mod:`autograde
 
 from __future__ import annotations
 
-import html as html_lib
 import math
 from typing import Any
 
@@ -100,6 +99,6 @@ def drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[st
         if np.all(np.isfinite(T)):
             scene.draw_frame(vis["student"][f"F{i}"], lift @ T, 0.55 * s, label=f"{i}'")
     caption = f"The frames of your DH table at your q ({_COLOR_NOTE}). {text}"
-    html = scene.scene_html(vis, standalone=True, caption=caption)
-    return [(CELL, html + f"<p>{html_lib.escape(text)}</p>")]
+    # The caption under the scene says it once (an extra paragraph repeated it).
+    return [(CELL, scene.scene_html(vis, standalone=True, caption=caption))]
 
