@@ -183,6 +183,19 @@ class Answers:
         """The exported value as ``length`` finite floats (:class:`Unreadable` otherwise)."""
         return as_vector(name, self.value(name), length)
 
+    def boolean(self, name: str) -> bool:
+        """The exported value as True or False (:class:`Unreadable` otherwise).
+
+        >>> Answers({}, {"hole": 1}, {}, {}).boolean("hole")
+        Traceback (most recent call last):
+        ...
+        autograder.protocol.Unreadable: hole should be True or False
+        """
+        value = self.value(name)
+        if not isinstance(value, bool):
+            raise Unreadable(f"{name} should be True or False")
+        return value
+
     def probe_error(self, name: str, default: str) -> str:
         """Why a probe export is missing, with its numbers hidden (see :func:`redact`)."""
         return redact(self.errors.get(name, default))

@@ -84,10 +84,10 @@ def _rows(answers: Answers) -> list | None:
 @check("test_verdict", points=1.5, title="verdict on the drawing (and which rule breaks where)")
 def verdict(answers: Answers) -> Verdict:
     """All or nothing: ``dh_ok`` right, and for a broken drawing the exact (frame, rule)."""
-    got = answers.exported.get("dh_ok")
-    if not isinstance(got, bool):
-        why = answers.errors.get("dh_ok", "dh_ok should be True or False")
-        return Verdict(0.0, f"dh_ok: no usable answer ({why}).")
+    try:
+        got = answers.boolean("dh_ok")
+    except Unreadable as exc:
+        return Verdict(0.0, f"dh_ok: no usable answer ({exc}).")
     right, error = answers.key["dh_ok"], answers.key["dh_error"]
     if got != right:
         truth = ("follows the DH convention" if right else

@@ -34,10 +34,10 @@ def inner_radius(answers: Answers) -> Verdict:
 
 @check("test_hole", points=1.0, title="hole or full disc")
 def hole(answers: Answers) -> Verdict:
-    got = answers.exported.get("hole")
-    if not isinstance(got, bool):
-        why = answers.errors.get("hole", "hole should be True or False")
-        return Verdict(0.0, f"hole: no usable answer ({why}).")
+    try:
+        got = answers.boolean("hole")
+    except Unreadable as exc:
+        return Verdict(0.0, f"hole: no usable answer ({exc}).")
     right = got == answers.key["hole"]
     return Verdict(float(right), f"hole = {got}: {'right' if right else 'wrong'}.")
 
