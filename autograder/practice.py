@@ -289,11 +289,11 @@ not graded. Run the self-check cell below once: from then on each test cell also
 adds up the points. The answer key of this set is at the end. Your graded notebook comes from
 your instructor with its own numbers, not these. (It needs numpy and sympy, nothing else.)"""
 
-_TEST_PREFIX = """# Practice: the self-check judges the value as the grader would (if self_check is not
-# defined, run the self-check cell near the top first).
-self_check({grade_id!r})
-
-"""
+_TEST_PREFIX = (
+    "# Practice: the self-check judges the value as the grader would (if self_check is not\n"
+    "# defined, run the self-check cell near the top first).\n"
+    "self_check({grade_id!r})\n\n"
+)
 
 
 def _cell(kind, source: str, cell_id: str, **metadata: Any):

@@ -31,7 +31,17 @@ from autograder.practice import (
 )
 from autograder.variants import exam_variant
 
-from .fixtures.samples import NAMES, WRONG, WRONG_LOSS, fill, honest, honest_numpy, wrong
+from .fixtures.samples import (
+    CARRIED,
+    NAMES,
+    WRONG,
+    WRONG_LOSS,
+    carried,
+    fill,
+    honest,
+    honest_numpy,
+    wrong,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 SITE_SETS = sorted((REPO / "book" / "practice").glob("*-practice-*.ipynb"))
@@ -59,8 +69,13 @@ LINE = re.compile(r"^Self-check, (.+?): (right|partly right|wrong), ([\d.]+) of 
                   re.M)
 
 
-#: The answers each set is executed with (see :func:`_answers`).
-KINDS = ("honest", "numpy", "wrong", "untouched")
+#: The answers each set is executed with (see :func:`_answers`); "carried" only where the
+#: exercise's samples have a mistake that later parts build on (follow-through credit).
+KINDS = ("honest", "numpy", "wrong", "untouched", "carried")
+
+
+def _kinds(path: Path) -> tuple[str, ...]:
+    return KINDS if _assignment(path) in CARRIED else KINDS[:-1]
 
 
 def _assignment(path: Path) -> str:
@@ -164,7 +179,8 @@ def _answers(path: Path, kind: str) -> dict[str, str]:
     v = practice_variant(name, _set(path))
     if kind == "untouched":
         return {}
-    return {"honest": honest, "numpy": honest_numpy, "wrong": wrong}[kind](name, v)
+    return {"honest": honest, "numpy": honest_numpy, "wrong": wrong, "carried": carried}[kind](
+        name, v)
 
 
 def _execute(path: Path, kind: str, tmp: Path):
@@ -199,7 +215,7 @@ def executed(tmp_path_factory):
     """Every site set executed with honest answers (plain and numpy), a wrong one and none
     (4 kernels at a time)."""
     tmp = tmp_path_factory.mktemp("practice-runs")
-    jobs = [(p, kind) for p in SITE_SETS for kind in KINDS]
+    jobs = [(p, kind) for p in SITE_SETS for kind in _kinds(p)]
     with ThreadPoolExecutor(4) as pool:
         runs = list(pool.map(lambda job: _execute(*job, tmp), jobs))
     return dict(zip(jobs, runs, strict=True))
@@ -210,7 +226,7 @@ def executed(tmp_path_factory):
 def test_a_site_set_says_right_and_wrong_without_the_repository(executed, path):
     name = _assignment(path)
     assert name in NAMES, f"{name} has no sample answers to practise with"
-    for kind in KINDS:
+    for kind in _kinds(path):
         nb = executed[path, kind]
         assert "solutions is not importable" in _stdout(nb.cells[0]), _stdout(nb.cells[0])
         setup = next(c for c in nb.cells if c.get("id") == "practice-self-check")
@@ -218,10 +234,11 @@ def test_a_site_set_says_right_and_wrong_without_the_repository(executed, path):
         verdicts = _self_checked(nb, name)
         if kind in ("honest", "numpy"):
             assert all(w == "right" and p == top for w, p, top in verdicts.values()), verdicts
-        elif kind == "wrong":
-            part = WRONG[name][2]
+        elif kind in ("wrong", "carried"):
+            part, loss = ((WRONG[name][2], WRONG_LOSS[name]) if kind == "wrong"
+                          else CARRIED[name][2:])
             word, points, top = verdicts[part]
-            assert word != "right" and points == top - WRONG_LOSS[name], verdicts
+            assert word != "right" and points == top - loss, verdicts
             assert all(v[0] == "right" for g, v in verdicts.items() if g != part), verdicts
         else:
             assert all(w == "wrong" and p == 0 for w, p, _ in verdicts.values()), verdicts

@@ -13,3 +13,5 @@ HONEST_NUMPY = {
     "answer_J_2": "J_2 = np.multiply(J_m, np.square(n_r))",
     "answer_ddtheta_2_max": "ddtheta_2_max = np.divide(tau_m, 2 * J_m * n_r)",
 }
+# A wrong n_r carried on correctly: a) is lost, b) and c) earn follow-through credit.
+CARRIED = ("answer_n_r", "n_r = 1.1 * n_bg * r_out / r_in", "test_n_r", 2.0)
