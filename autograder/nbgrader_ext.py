@@ -78,15 +78,21 @@ class RecordChecks(NbGraderPreprocessor):
             if gid in parts and notebooks.is_test(cell):
                 cell.outputs = _part_outputs(parts[gid])
             elif gid in result.figures:
-                cell.outputs = [new_output("display_data",
-                                           data={"image/png": result.figures[gid],
-                                                 "text/plain": "<your figure>"})]
+                cell.outputs = [_figure_output(result.figures[gid])]
             cell.outputs.extend(drawn.get(gid, []))
         nb.cells.insert(0, new_markdown_cell(report_markdown(result)))
         late = deadlines.lateness(root, assignment, student, result.score)
         if late is not None:
             nb.cells.insert(1, new_markdown_cell(f"**Submission time.** {late.sentence()}"))
         return nb, resources
+
+
+def _figure_output(png_base64: str) -> NotebookNode:
+    """The student's own figure, as an ``<img>`` with alt text (an image/png output gets
+    nbconvert's "No description has been provided for this image")."""
+    img = (f'<img alt="Your figure, as your notebook drew it" '
+           f'src="data:image/png;base64,{png_base64}">')
+    return new_output("display_data", data={"text/html": img, "text/plain": "<your figure>"})
 
 
 def _note(text: str) -> NotebookNode:

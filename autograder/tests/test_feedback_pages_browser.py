@@ -292,3 +292,13 @@ def test_a_page_fits_the_window_without_sideways_scrolling(pages, chromium, a):
         width = page.evaluate("document.documentElement.scrollWidth")
         inner = page.evaluate("window.innerWidth")
     assert width <= inner, f"{a}: the page is {width} px wide in a {inner} px window"
+
+
+@pytest.mark.parametrize("a", ASSIGNMENTS)
+def test_every_picture_on_a_page_says_what_it_shows(pages, chromium, a):
+    """Alt text on every image, none of them nbconvert's stand-in."""
+    with opened(chromium, pages.paths[a]["bob"]) as page:
+        alts = page.evaluate("[...document.images].map(i => i.getAttribute('alt') || '')")
+    assert alts, f"{a}: no picture on the page"
+    assert all(alt.strip() and "No description has been provided" not in alt
+               for alt in alts), f"{a}: {alts}"
