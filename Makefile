@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 JB     := $(VENV)/bin/jupyter-book
 
-.PHONY: setup system-packages book book-force lint test test-fast bench-book bench-grade clean
+.PHONY: setup system-packages practice book book-force lint test test-fast bench-book bench-grade clean
 
 setup: $(STAMP)
 
@@ -23,6 +23,11 @@ book: setup
 
 book-force: setup
 	$(JB) build . --all --warningiserror --keep-going
+
+# The practice sets carry the grader's checks: after editing a checks.py or a module it
+# imports, remake them and commit the result (a test fails while the committed ones are stale).
+practice: setup
+	$(PY) -m autograder practice --out book/practice
 
 # chromium and bubblewrap: installed when root with apt-get, else one line saying what to run.
 system-packages:

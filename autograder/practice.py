@@ -48,6 +48,8 @@ ENGINE_MODULES = frozenset({
     "autograder.checks.practice_check", "autograder.checks.expressions",
     "autograder.execution.exports",
 })
+#: The oldest Python the packed modules are run on (the project's ``requires-python``).
+MIN_PYTHON = (3, 11)
 #: Practice sets per exercise that ``practice`` writes unless told otherwise.
 DEFAULT_COUNT = 3
 REPO = registry.EXERCISES_DIR.parent
@@ -262,6 +264,9 @@ class _Packed(_abc.MetaPathFinder, _abc.Loader):
 
 
 def _self_check():
+    if _sys.version_info < {min_python}:
+        raise RuntimeError("the self-check needs Python {python} or newer, this is "
+                           + _sys.version.split()[0])
     data = _json.loads(_zlib.decompress(_b64.b64decode(_PACKED)))
     missing = [m for m in data["requires"] if _util.find_spec(m) is None]
     if missing:
@@ -287,7 +292,8 @@ _NOTE = """**Practice set {k} of {count}** (`{name}`). Public numbers, the same 
 not graded. Run the self-check cell below once: from then on each test cell also judges your
 *value* with the grader's own checks, tolerances and follow-through credit, and the last cell
 adds up the points. The answer key of this set is at the end. Your graded notebook comes from
-your instructor with its own numbers, not these. (It needs numpy and sympy, nothing else.)"""
+your instructor with its own numbers, not these. (It needs Python {python} or newer with numpy
+and sympy, nothing else.)"""
 
 _TEST_PREFIX = (
     "# Practice: the self-check judges the value as the grader would (if self_check is not\n"
@@ -312,7 +318,8 @@ def practice_notebook(assignment: str, k: int, count: int, course: Course):
     variant = practice_variant(assignment, k)
     nb = notebooks.personalize(notebooks.read(course.release_path(assignment)), variant)
     text = textwrap.wrap(packed(payload(variant)), 96)
-    setup = _SETUP.format(package=PACKAGE, packed="\n".join(f'    "{line}"' for line in text))
+    setup = _SETUP.format(package=PACKAGE, packed="\n".join(f'    "{line}"' for line in text),
+                          min_python=MIN_PYTHON, python=".".join(map(str, MIN_PYTHON)))
     for cell in nb.cells:
         if cell.cell_type == "code":
             cell.outputs, cell.execution_count = [], None
@@ -322,7 +329,8 @@ def practice_notebook(assignment: str, k: int, count: int, course: Course):
     nb.cells.insert(at, _cell(new_code_cell, setup, "practice-self-check",
                               jupyter={"source_hidden": True}, tags=["practice"]))
     nb.cells.insert(1, _cell(new_markdown_cell, _NOTE.format(
-        k=k, count=count, name=practice_name(k)), "practice-note", tags=["practice"]))
+        k=k, count=count, name=practice_name(k), python=".".join(map(str, MIN_PYTHON))),
+        "practice-note", tags=["practice"]))
     nb.cells += [
         _cell(new_markdown_cell, "## Your practice total\n\nEvery part, as the grader would "
               "score this set.", "practice-total-title", tags=["practice"]),

@@ -147,10 +147,11 @@ def test_the_site_has_the_sets_the_command_makes(tmp_path):
     """``practice --out book/practice`` with its default count made the committed copies."""
     written = write_practice(tmp_path)
     assert [p.name for p in sorted(written)] == [p.name for p in SITE_SETS], (
-        "run: python -m autograder practice --out book/practice")
+        "run: make practice")
     for ours in sorted(written):
         assert notebooks.read(ours) == notebooks.read(REPO / "book" / "practice" / ours.name), (
-            f"{ours.name} is stale: run python -m autograder practice --out book/practice")
+            f"{ours.name} is stale (a checks.py or a module it imports changed): run make "
+            "practice and commit book/practice")
     site = {p.name: p for p in SITE_SETS}
     for ours in written:  # what the set carries is its own variant's key and plan
         name, k = _assignment(ours), _set(ours)
@@ -272,3 +273,14 @@ def test_the_self_check_and_the_grader_give_the_same_points_per_part(executed):
             if (part.points, part.max_points) != mine[part.grade_id][1:]:
                 disagree.append((path.name, kind, part.grade_id, part.points, mine[part.grade_id]))
     assert disagree == []
+
+
+def test_the_sets_ask_for_the_python_the_project_requires():
+    import tomllib
+
+    from autograder.practice import MIN_PYTHON
+
+    requires = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["requires-python"]
+    assert requires == ">=" + ".".join(map(str, MIN_PYTHON))
+    setup = next(c for c in notebooks.read(SITE_SETS[0]).cells if c.id == "practice-self-check")
+    assert f"_sys.version_info < {MIN_PYTHON}" in setup.source
