@@ -264,7 +264,7 @@ class _Packed(_abc.MetaPathFinder, _abc.Loader):
 
 
 def _self_check():
-    if _sys.version_info < {min_python}:
+    if _sys.version_info < {min_python}:  # noqa: UP036 - a student's Python, not ours
         raise RuntimeError("the self-check needs Python {python} or newer, this is "
                            + _sys.version.split()[0])
     data = _json.loads(_zlib.decompress(_b64.b64decode(_PACKED)))
