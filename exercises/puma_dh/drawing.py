@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from solutions import dh, scene
-from solutions.figures.puma_dh import puma560_scene
+from solutions.figures.puma_dh import fitted_view, puma560_scene
 
 #: The interactive 3D scene's file name beside each student's notebook.
 SCENE_FILE = "configuration.html"
@@ -110,7 +110,8 @@ def configuration_html(q: Sequence[float], shown: Sequence[np.ndarray] | None = 
     (True, False)
     """
     drawn = None if shown is None else [np.asarray(T, dtype=float) for T in shown]
-    vis = puma560_scene(list(q), drawn_frames=drawn)
+    view = fitted_view(drawn if drawn is not None else frames_at(q))  # a random pose, all in view
+    vis = puma560_scene(list(q), drawn_frames=drawn, **view)
     caption = ("Your Puma 560 drawing: frames 0..6 (x red, y green, z blue), distances A..E. "
                "Drag to turn, scroll to zoom.")
     fragment = scene.scene_html(vis, height=620, caption=caption, standalone=True)

@@ -20,7 +20,7 @@ import numpy as np
 
 from autograder.checks.expressions import BadExpression, evaluate
 from solutions import dh, scene
-from solutions.figures.puma_dh import PEDESTAL_HEIGHT, puma560_scene
+from solutions.figures.puma_dh import PEDESTAL_HEIGHT, fitted_view, puma560_scene
 from solutions.transforms import translation
 
 #: The test cell the drawing goes into.
@@ -92,9 +92,10 @@ def drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[st
     mine, why = student_frames(rows, q)
     ref = _reference(q_shown)
     text = _sentence(mine, ref, why)
-    vis = puma560_scene(q=q_shown, labels=False)
     lift = translation((0.0, 0.0, PEDESTAL_HEIGHT))
     s = max(dh.PUMA560_DIMENSIONS["A"], dh.PUMA560_DIMENSIONS["B"])
+    # Every frame in view: the student's may be far from the robot (axes 0.55 s long).
+    vis = puma560_scene(q=q_shown, labels=False, **fitted_view(mine + ref, margin=0.3 * s))
     for i, T in enumerate(mine):
         if np.all(np.isfinite(T)):
             scene.draw_frame(vis["student"][f"F{i}"], lift @ T, 0.55 * s, label=f"{i}'")

@@ -173,6 +173,27 @@ def _checked(q: Sequence[float], dimensions: Mapping[str, float] | None,
     return values, _dimensions(dimensions)
 
 
+#: The side every Puma scene is seen from: camera minus target, in units of max(A, B).
+VIEW_DIRECTION = (2.6, -1.95, 1.4)
+
+
+def fitted_view(frames: Sequence, pedestal: float = PEDESTAL_HEIGHT,
+                margin: float = 0.2) -> dict[str, tuple[float, ...]]:
+    """``camera`` and ``target`` for :func:`puma560_scene` that show the origins of every frame
+    of ``frames`` (4x4, frame-0 coordinates, the robot standing on a ``pedestal``), seen from
+    :data:`VIEW_DIRECTION`, with ``margin`` (m) around each origin for its axes. For a random
+    configuration (a student's drawing), where the exam's fixed view can cut the arm off.
+
+    >>> view = fitted_view([np.eye(4), translation((1.0, 0.0, 0.0))])
+    >>> [round(v, 3) for v in view["target"]]
+    [0.5, 0.0, 0.672]
+    """
+    origins = [np.asarray(T, float)[:3, 3] + (0.0, 0.0, pedestal) for T in frames
+               if np.all(np.isfinite(np.asarray(T, float)))]
+    camera, target = scene.framing(origins, direction=VIEW_DIRECTION, margin=margin)
+    return {"camera": camera, "target": target}
+
+
 def puma560_scene(
     q: Sequence[float] = dh.PUMA560_SHOWN_Q,
     dimensions: Mapping[str, float] | None = None,
@@ -234,9 +255,9 @@ def puma560_scene(
     values, dims = _checked(q, dimensions, pedestal)
     table = dh.puma560_exam_table(*(dims[k] for k in "ABCDE"))
     s = max(dims["A"], dims["B"])
-    if camera is None or target is None:
+    if camera is None or target is None:  # tuned for the exam's configuration
         target = (0.0, 1.05 * s, pedestal - 0.1 * s)
-        camera = (2.6 * s, -0.9 * s, pedestal + 1.3 * s)
+        camera = tuple(t + s * d for t, d in zip(target, VIEW_DIRECTION, strict=True))
     vis = scene.new_scene(camera=camera, target=target)
     _link(vis, 0).set_transform(translation((0, 0, pedestal)))
     place_chain(vis, table, values, ROOT)

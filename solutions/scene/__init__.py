@@ -34,6 +34,7 @@ __all__ = [
     "SceneRecorder",
     "new_scene",
     "set_camera",
+    "framing",
     "scene_bytes",
     "scene_html",
     "show",
@@ -65,4 +66,4 @@ from .draw import (
 )
 from .html import BOOK_ENV, VIEWER_JS, scene_bytes, scene_html, show
 from .recorder import SceneRecorder
-from .view import new_scene, set_camera
+from .view import framing, new_scene, set_camera

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import meshcat
@@ -93,3 +94,34 @@ def set_camera(vis: meshcat.Visualizer, position: Sequence[float], target: Seque
     vis["/meshcat"].set_transform(translation(-t))
     vis["/Grid"].set_property("position", (-t).tolist())
     vis["/Cameras/default/rotated/<object>"].set_property("position", [d[0], d[2], -d[1]])
+
+
+def framing(
+    points: Sequence[Sequence[float]],
+    direction: Sequence[float],
+    margin: float = 0.0,
+    fov: float = 40.0,
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """A camera ``(position, target)`` that shows all ``points``, looking along ``-direction``.
+
+    The target is the centre of the points' bounding box; the camera backs off until a sphere
+    around them (their farthest point plus ``margin``, e.g. the length of the frame axes drawn
+    at them) fits the vertical field of view ``fov`` (degrees), the narrow side of a scene.
+
+    Example
+    -------
+    >>> cam, target = framing([(0, 0, 0), (2, 0, 0)], direction=(0, -1, 0), fov=60.0)
+    >>> target, tuple(round(c, 6) for c in cam)
+    ((1.0, 0.0, 0.0), (1.0, -2.0, 0.0))
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    if not len(pts) or not np.all(np.isfinite(pts)):
+        raise ValueError("framing needs at least one finite point")
+    u = _point(direction, "direction")
+    if np.linalg.norm(u) == 0:
+        raise ValueError("the camera direction is zero")
+    centre = (pts.min(axis=0) + pts.max(axis=0)) / 2
+    radius = float(np.linalg.norm(pts - centre, axis=1).max()) + float(margin)
+    distance = max(radius, 1e-3) / math.sin(math.radians(fov) / 2)
+    camera = centre + distance * u / np.linalg.norm(u)
+    return tuple(float(v) for v in camera), tuple(float(v) for v in centre)

@@ -370,3 +370,28 @@ def test_box_at_the_target_is_drawn_at_the_canvas_centre_even_after_orbiting(tmp
         assert abs(cx - 0.5) < 0.03 and abs(cy - 0.5) < 0.03, (
             f"{when} the box at the target is drawn at ({cx:.2f}, {cy:.2f}) of the canvas, "
             "not at its centre")
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_framing_keeps_every_point_and_its_margin_in_the_field_of_view(seed):
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(-2, 2, (12, 3))
+    fov, margin = 40.0, 0.3
+    camera, target = scene.framing(points, direction=(2.6, -1.95, 1.4), margin=margin, fov=fov)
+    camera, target = np.array(camera), np.array(target)
+    axis = (target - camera) / np.linalg.norm(target - camera)
+    for p in points:
+        to_p = p - camera
+        off_axis = np.arccos(np.clip(to_p @ axis / np.linalg.norm(to_p), -1, 1))
+        # the point plus its margin (a sphere of that radius) stays inside the cone
+        assert off_axis + np.arcsin(margin / np.linalg.norm(to_p)) <= np.radians(fov / 2) + 1e-9
+    # and the view is not needlessly far: the farthest point touches the cone's edge
+    far = max(np.linalg.norm(points - target, axis=1)) + margin
+    assert np.isclose(np.linalg.norm(camera - target), far / np.sin(np.radians(fov / 2)))
+
+
+def test_framing_refuses_nothing_to_frame():
+    with pytest.raises(ValueError, match="at least one finite point"):
+        scene.framing([], direction=(1, 0, 0))
+    with pytest.raises(ValueError, match="direction is zero"):
+        scene.framing([(0, 0, 0)], direction=(0, 0, 0))
