@@ -284,3 +284,15 @@ def test_the_sets_ask_for_the_python_the_project_requires():
     assert requires == ">=" + ".".join(map(str, MIN_PYTHON))
     setup = next(c for c in notebooks.read(SITE_SETS[0]).cells if c.id == "practice-self-check")
     assert f"_sys.version_info < {MIN_PYTHON}" in setup.source
+
+
+def test_the_command_writes_the_sets_asked_for_and_names_bad_input(tmp_path, capsys):
+    from autograder import cli
+
+    assert cli.main(["practice", "--count", "2", "--out", str(tmp_path), "transmission"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "transmission-practice-1.ipynb", "transmission-practice-2.ipynb"]
+    assert cli.main(["practice", "--count", "0", "--out", str(tmp_path)]) == 1
+    assert "--count must be at least 1, got 0" in capsys.readouterr().err
+    assert cli.main(["practice", "--out", str(tmp_path), "nope"]) == 1
+    assert "unknown assignment 'nope'" in capsys.readouterr().err
