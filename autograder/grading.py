@@ -125,6 +125,27 @@ def _other_assignment(submission: Any, assignment: str) -> str | None:
     return None
 
 
+def practice_notice(submission: Any, filename: str) -> str:
+    """A sentence when the submission is a practice set's notebook (its metadata says so), so a
+    student who handed in the wrong copy learns why typed numbers score nothing; else "".
+
+    >>> sub = {"metadata": {"autograder": {"practice": {"set": 2, "of": 3}}}}
+    >>> practice_notice(sub, "a.ipynb")[:44]
+    'a.ipynb is practice set 2, not your own copy'
+    >>> practice_notice({"metadata": {}}, "a.ipynb")
+    ''
+    """
+    meta = submission.get("metadata", {}).get("autograder", {}) if isinstance(
+        submission, dict) else {}
+    practice = meta.get("practice") if isinstance(meta, dict) else None
+    if not isinstance(practice, dict):
+        return ""
+    return (f"{filename} is practice set {str(practice.get('set', '?'))[:8]}, not your own copy "
+            "of the assignment: its answers were graded with your own numbers, so what is "
+            "computed from the notebook's variables carries over and numbers typed from the "
+            "practice set do not.")
+
+
 def _read(job: Job, path: Any) -> Any:
     """The parsed submission, or None with the job's status saying why it is unusable."""
     try:
@@ -188,6 +209,7 @@ def prepare(course: Course, assignment: str, student: str) -> Job:
                 f"{path.name} has none of the answer cells of {assignment}")
     job.rebuilt = notebooks.rebuild(template, answers)
     if job.status == Status.GRADED:
+        job.message = practice_notice(submission, path.name)
         job.probe_seed = probe_seed(course.seed, assignment, job.sha256)
         job.plan = checks.plan(job.variant, np.random.default_rng(int(job.probe_seed, 16)))
     return job

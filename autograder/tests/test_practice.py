@@ -296,3 +296,28 @@ def test_the_command_writes_the_sets_asked_for_and_names_bad_input(tmp_path, cap
     assert "--count must be at least 1, got 0" in capsys.readouterr().err
     assert cli.main(["practice", "--out", str(tmp_path), "nope"]) == 1
     assert "unknown assignment 'nope'" in capsys.readouterr().err
+
+
+@pytest.mark.sandbox
+def test_a_practice_set_handed_in_is_graded_on_the_students_numbers_and_said_so(tmp_path):
+    """Formulas carry over to the student's own numbers; numbers typed from the practice key
+    do not; either way the result says the notebook was a practice set."""
+    from autograder import grading
+    from autograder.course import Course
+
+    course = Course(tmp_path / "course")
+    course.release("transmission", ["ann", "bob", "cy"])
+    practice = notebooks.read(SITE_SETS[[p.name for p in SITE_SETS].index(
+        "transmission-practice-1.ipynb")])
+    key = practice_variant("transmission", 1)["answers"]
+    typed = {f"answer_{k}": f"{k} = {v!r}" for k, v in key.items()}
+    for student, answers in (("ann", honest("transmission")), ("bob", typed)):
+        notebooks.write(fill(practice, answers), course.submission_path("transmission", student))
+    notebooks.write(fill(course.student_template("transmission", "cy"), typed),
+                    course.submission_path("transmission", "cy"))  # their own copy
+    results = {r.student: r for r in grading.grade(course, "transmission", jobs=2)}
+    assert results["ann"].score == results["ann"].max_score
+    assert results["bob"].score == 0 < results["bob"].max_score
+    for student in ("ann", "bob"):
+        assert "is practice set 1, not your own copy" in results[student].message
+    assert "practice set" not in results["cy"].message
