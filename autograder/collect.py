@@ -16,7 +16,10 @@ Whose file is it? (:func:`student_of`) The member's first path part (a folder, o
 name) is read against the assignment's roster, longest match first: ``<id>`` or ``<id>_...``
 for every roster id, Canvas's ``<name>_[LATE_]<user id>_<submission id>_<file>`` against the
 roster's ``lms_id``, Moodle's ``<Full Name>_<participant id>_assignsubmission_file_...``
-against its ``name`` and ``lms_id``. No match, or two students matched equally long, refuses
+against its ``name`` and ``lms_id`` (as Moodle's ``mod/assign`` ``download_submissions``
+names them: a folder ``..._file_/`` per student by default, or one flat file name; Moodle
+turns ``_`` in a name into a space, and its participant id is the assignment's, not the user
+id). No match, or two students matched equally long, refuses
 the whole zip, naming the member. A zip is checked whole before anything is stored.
 """
 
@@ -83,7 +86,9 @@ def student_of(member: str, roster: dict[str, dict[str, str]]) -> str:
     ('jo_smith', 'jo')
     >>> student_of("leeann_LATE_4411_9001_gearbox.ipynb", r)
     'ann'
-    >>> student_of("Ann Lee_17_assignsubmission_file_/gearbox.ipynb", r)
+    >>> student_of("Ann Lee_17_assignsubmission_file_/gearbox.ipynb", r)  # Moodle's folders
+    'ann'
+    >>> student_of("Ann Lee_17_assignsubmission_file_gearbox.ipynb", r)  # "download as files"
     'ann'
     """
     parts = Path(member).parts
