@@ -90,6 +90,8 @@ def student_of(member: str, roster: dict[str, dict[str, str]]) -> str:
     'ann'
     >>> student_of("Ann Lee_17_assignsubmission_file_gearbox.ipynb", r)  # "download as files"
     'ann'
+    >>> student_of("Bo Ng_18_assignsubmission_file_/a.ipynb", {"bo": {"name": "Bo_Ng"}})
+    'bo'
     """
     parts = Path(member).parts
     top = parts[0] if parts else ""
@@ -102,9 +104,9 @@ def student_of(member: str, roster: dict[str, dict[str, str]]) -> str:
         elif kind == "lms_id":
             m = _CANVAS.match(top) or _MOODLE.match(top)
             hit = bool(m) and (m.group(1) == key if m.re is _CANVAS else m.group(2) == key)
-        elif kind == "name":
+        elif kind == "name":  # Moodle writes a name's "_" as a space
             m = _MOODLE.match(top)
-            hit = bool(m) and m.group(1) == key
+            hit = bool(m) and m.group(1) == key.replace("_", " ")
         if hit:
             found[student] = max(found.get(student, 0), len(key))
     if not found:
