@@ -11,7 +11,6 @@ then about 1.1 MB).
 
 from __future__ import annotations
 
-import html as html_lib
 import math
 from typing import Any
 
@@ -106,8 +105,10 @@ def _figure(qs: list[list[float]], p, R, d_tcp: float) -> Figure:
         F = [np.asarray(T, float) for T in dh.link_frames(table, q)]
         pts = np.array([T[:3, 3] for T in F])
         everything.extend(pts)
-        whole.plot(*pts.T, "-o", color=color, ms=3, lw=2, label=f"solution {i}")
-        near.plot(*pts[3:].T, "-", color=color, lw=2.5, label=f"solution {i}")
+        # Right solutions share every frame origin: earlier ones drawn wider, so each shows.
+        lw = 2.0 + 2.0 * (len(qs) - i)
+        whole.plot(*pts.T, "-o", color=color, ms=3 + lw / 2, lw=lw, label=f"solution {i}")
+        near.plot(*pts[3:].T, "-", color=color, lw=lw + 0.5, label=f"solution {i}")
         _frame(near, F[6], 0.7 * d_tcp, 1.5)
         reach = max(reach, 1.3 * float(np.linalg.norm(pts[3] - target[:3, 3])))
     whole.plot(*target[:3, 3], "*", ms=14, color="k", label="target")
@@ -144,6 +145,5 @@ def drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[st
         return [(CELL, figure_html(_figure(qs[:MAX_DRAWN], p, R, d_tcp), alt, text))]
     caption = ("Your solutions for your pose: the first solid, the others see-through; the "
                "large frame is the target. " + text)
-    vis = _scene(qs[:MAX_DRAWN], p, R, d_tcp)
-    html = scene.scene_html(vis, standalone=True, caption=caption)
-    return [(CELL, html + f"<p>{html_lib.escape(text)}</p>")]
+    vis = _scene(qs[:MAX_DRAWN], p, R, d_tcp)  # the caption says the text once
+    return [(CELL, scene.scene_html(vis, standalone=True, caption=caption))]
