@@ -103,12 +103,6 @@ def _file(name: str, folder: Path) -> Path | None:
     return path if path is not None and path.is_file() else None
 
 
-def _is_package(name: str, folder: Path) -> bool:
-    head, *rest = name.split(".")
-    base = folder if head == _EXERCISE else REPO / head
-    return base.joinpath(*rest).is_dir()
-
-
 def _allowed(name: str) -> bool:
     if name.startswith(_EXERCISE + "."):
         return name != f"{_EXERCISE}.exercise"

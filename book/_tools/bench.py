@@ -34,13 +34,12 @@ from urllib.parse import unquote, urlsplit
 
 from bs4 import BeautifulSoup
 
+from autograder.tests.machine import CHROMIUM_ARGS  # the one set of flags the tests use too
+
 ROOT = Path(__file__).resolve().parents[2]
 JB = Path(sys.executable).parent / "jupyter-book"
 SCENE_BUDGET = 60_000  # bytes a scene may add to its page
 FIRST_SCENE_TARGET = 2.0  # seconds from navigation to the first scene of a chapter
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader",
-                 "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--no-first-run"]
 FIRST_SCENE_READY = (
     "() => { const p = document.querySelector('.meshcat-pane');"
     " const c = p && p.querySelector('canvas');"

@@ -11,9 +11,8 @@ from pathlib import Path
 
 import pytest
 
-# One chromium for the whole session, shared with the autograder's browser tests (playwright's
-# sync API runs one at a time): the ``browser`` fixture lives in the machine plugin.
-from autograder.tests.machine import CHROMIUM_ARGS, launched_chromium  # noqa: F401
+# The ``browser`` fixture (one chromium for the whole session, shared with the autograder's
+# browser tests: playwright's sync API drives one at a time) lives in autograder.tests.machine.
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The built site: ``_build/html`` (``make book``), or a build elsewhere named by BOOK_SITE
