@@ -104,6 +104,14 @@ def _raw_notebook(raw: bytes) -> tuple[Status, str]:
     return Status.GRADED, ""
 
 
+def _autograder_metadata(submission: Any) -> dict[str, Any]:
+    """What release wrote into the notebook's metadata (a student may have edited it: anything
+    but a dict reads as empty)."""
+    meta = submission.get("metadata", {}) if isinstance(submission, dict) else {}
+    meta = meta.get("autograder", {}) if isinstance(meta, dict) else {}
+    return meta if isinstance(meta, dict) else {}
+
+
 def _other_assignment(submission: Any, assignment: str) -> str | None:
     """The assignment whose answer cells the submission carries, when it is not this one."""
     ids = set()
@@ -112,9 +120,7 @@ def _other_assignment(submission: Any, assignment: str) -> str | None:
             ids.add(notebooks.grade_id(cell))
         except AttributeError:
             continue
-    meta = submission.get("metadata", {}).get("autograder", {}) if isinstance(
-        submission, dict) else {}
-    claimed = meta.get("assignment") if isinstance(meta, dict) else None
+    claimed = _autograder_metadata(submission).get("assignment")
     own = {p.grade_id for p in registry.get(assignment).parts}
     for name in registry.names():
         if name == assignment:
@@ -135,9 +141,7 @@ def practice_notice(submission: Any, filename: str) -> str:
     >>> practice_notice({"metadata": {}}, "a.ipynb")
     ''
     """
-    meta = submission.get("metadata", {}).get("autograder", {}) if isinstance(
-        submission, dict) else {}
-    practice = meta.get("practice") if isinstance(meta, dict) else None
+    practice = _autograder_metadata(submission).get("practice")
     if not isinstance(practice, dict):
         return ""
     return (f"{filename} is practice set {str(practice.get('set', '?'))[:8]}, not your own copy "

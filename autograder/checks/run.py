@@ -28,7 +28,14 @@ from typing import Any
 from ..protocol import Answers, PartResult, Plan, Verdict
 
 
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
+    """``value`` as JSON-plain data, as the kernel's export dump makes it: numpy values become
+    lists and scalars, NaN is kept.
+
+    >>> import numpy as np
+    >>> plain({"p": np.array([1.5, 2.0]), "n": np.float64(3.0)})
+    {'p': [1.5, 2.0], 'n': 3.0}
+    """
     # As the kernel's export dump does: numpy values become lists and scalars, NaN is kept.
     def default(o: Any) -> Any:
         if type(o).__module__ == "numpy" and hasattr(o, "tolist"):
@@ -52,7 +59,7 @@ def evaluate_exports(
         try:
             with contextlib.redirect_stdout(io.StringIO()):
                 exec("\n".join(body), scope)  # noqa: S102 - the notebook's own code
-                exported[name] = _plain(eval(last, scope))  # noqa: S307 - idem
+                exported[name] = plain(eval(last, scope))  # noqa: S307 - idem
         except Exception as exc:  # noqa: BLE001 - becomes the part's message, as in the grader
             errors[name] = f"{type(exc).__name__}: {exc}"
     return exported, errors

@@ -11,7 +11,6 @@ kernel there), so a copied exercise folder checks itself with no edit.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +19,7 @@ import numpy as np
 from .. import registry
 from ..variants import answer_key
 from . import plan
-from .run import judge
+from .run import judge, plain
 
 
 def _exercise(grade_id: str, namespace: dict[str, Any]) -> registry.Exercise:
@@ -41,7 +40,7 @@ def check(grade_id: str, namespace: dict[str, Any]) -> str:
     Returns the feedback sentence of that part.
     """
     exercise = _exercise(grade_id, namespace)
-    params = {name: _plain(namespace[name]) for name in exercise.params}
+    params = {name: plain(namespace[name]) for name in exercise.params}
     variant = {"assignment": exercise.name, "student": "source",
                "generator_version": exercise.version, "params": params,
                "answers": answer_key(exercise.name, params)}
@@ -50,8 +49,3 @@ def check(grade_id: str, namespace: dict[str, Any]) -> str:
                   if r.grade_id == grade_id)
     assert result.points == result.max_points, result.message
     return result.message
-
-
-def _plain(value: Any) -> Any:
-    return json.loads(json.dumps(np.asarray(value).tolist() if hasattr(value, "tolist")
-                                 else value))
