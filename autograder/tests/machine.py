@@ -8,7 +8,6 @@ chromium. ``make test-fast`` deselects both, and the header then says what is mi
 
 from __future__ import annotations
 
-import contextlib
 import shutil
 from collections.abc import Iterator
 
@@ -55,25 +54,37 @@ def pytest_collection_modifyitems(session, config, items) -> None:
                     "`make test-fast` to test without them", returncode=1)
 
 
-@contextlib.contextmanager
-def launched_chromium() -> Iterator:
-    """Debian's chromium driven by playwright (never a downloaded browser), closed after use."""
+@pytest.fixture(scope="session")
+def playwright_driver() -> Iterator:
+    """The session's one playwright driver: its sync API runs once per process, so every
+    browser of the session is launched from it."""
     from playwright.sync_api import sync_playwright
 
+    with sync_playwright() as p:
+        yield p
+
+
+def _launch(driver):
+    """Debian's chromium (never a downloaded browser), with the flags that render WebGL."""
     executable = shutil.which("chromium")
     if executable is None:
         pytest.fail("Debian chromium is not installed (apt-get install chromium)")
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
-        try:
-            yield b
-        finally:
-            b.close()
+    return driver.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
 
 
 @pytest.fixture(scope="session")
-def browser():
-    """One chromium for the whole session: the site's and the feedback pages' browser tests
-    (playwright's sync API cannot drive two at once)."""
-    with launched_chromium() as b:
-        yield b
+def browser(playwright_driver) -> Iterator:
+    """The site tests' chromium, for the whole session."""
+    b = _launch(playwright_driver)
+    yield b
+    b.close()
+
+
+@pytest.fixture(scope="module")
+def chromium(playwright_driver) -> Iterator:
+    """A chromium of the test module's own, closed after it: the feedback pages' heavy 3D
+    scenes never share a browser process with the site tests (a shared one once failed a
+    later full-page screenshot of the site)."""
+    b = _launch(playwright_driver)
+    yield b
+    b.close()

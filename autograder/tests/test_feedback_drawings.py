@@ -275,12 +275,6 @@ def test_feedback_pages_hold_the_drawings(tmp_path):
 
 
 # ---------------------------------------------------------------- browser
-@pytest.fixture
-def chromium(browser):
-    """The session's one chromium (autograder.tests.machine)."""
-    return browser
-
-
 def _drawn(png: bytes) -> float:
     """Fraction of the canvas that differs from each row's median (0 for a blank canvas)."""
     from PIL import Image

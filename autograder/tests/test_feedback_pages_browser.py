@@ -67,12 +67,6 @@ def pages(tmp_path_factory) -> SimpleNamespace:
     return SimpleNamespace(course=course, records=records, paths=paths, sizes=sizes)
 
 
-@pytest.fixture
-def chromium(browser):
-    """The session's one chromium (autograder.tests.machine)."""
-    return browser
-
-
 # ---------------------------------------------------------------- measures
 @contextlib.contextmanager
 def opened(chromium, path: Path, seen: SimpleNamespace | None = None) -> Iterator:

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-# The ``browser`` fixture (one chromium for the whole session, shared with the autograder's
-# browser tests: playwright's sync API drives one at a time) lives in autograder.tests.machine.
+# The ``browser`` fixture (the site tests' chromium, launched from the session's one playwright
+# driver) lives in autograder.tests.machine.
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The built site: ``_build/html`` (``make book``), or a build elsewhere named by BOOK_SITE
