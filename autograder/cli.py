@@ -27,7 +27,42 @@ def _parser() -> argparse.ArgumentParser:
     _release_commands(sub)
     _term_commands(sub)
     _grading_commands(sub)
+    _server_commands(sub)
     return p
+
+
+def _server_commands(sub) -> None:
+    """serve, links, instructor-token, feedback-policy."""
+    s = sub.add_parser("serve", help="the course server: pages, JSON API, grading workers")
+    s.add_argument("--host", default="127.0.0.1")
+    s.add_argument("--port", type=int, default=8000)
+    s.add_argument("--workers", type=int, default=2, help="grading workers (default 2)")
+    s.add_argument("--base-url", metavar="URL",
+                   help="the address students use (behind a proxy: its https URL)")
+    s.add_argument("--drain-seconds", type=float, default=60.0,
+                   help="on SIGTERM, how long running gradings may finish (default 60)")
+    s.add_argument("--unsafe-no-sandbox", action="store_true",
+                   help="grade WITHOUT the bubblewrap sandbox (trusted notebooks only)")
+
+    s = sub.add_parser("links", help="each student's personal link (CSV: student,email,name,"
+                       "url)")
+    s.add_argument("assignments", nargs="*", help="the students of these assignments")
+    s.add_argument("--all", action="store_true", help="every released student")
+    s.add_argument("--base-url", required=True, metavar="URL")
+    s.add_argument("--csv", type=Path, metavar="FILE", help="write to FILE (default: stdout)")
+    s.add_argument("--rotate", metavar="STUDENT",
+                   help="revoke STUDENT's link (and sessions) and print the new one")
+
+    s = sub.add_parser("instructor-token", help="a new instructor link (the old one stops "
+                       "working)")
+    s.add_argument("--rotate", action="store_true", required=True)
+    s.add_argument("--base-url", default="http://127.0.0.1:8000", metavar="URL")
+
+    s = sub.add_parser("feedback-policy", help="what students see of their feedback before "
+                       "and after the due date (levels: none, score, full)")
+    s.add_argument("assignments", nargs="+")
+    s.add_argument("--before-due", choices=["none", "score", "full"])
+    s.add_argument("--after-due", choices=["none", "score", "full"])
 
 
 def _release_commands(sub) -> None:
@@ -257,11 +292,12 @@ def _release(course, args: argparse.Namespace) -> int:
 
 
 def _collect(course, args: argparse.Namespace) -> int:
-    from .collect import collect
+    from .collect import Skipped, collect
 
     for stored in collect(course, args.assignment, args.file, args.student,
                           args.submitted_at, args.zip_timezone):
-        print(stored.path)
+        if not isinstance(stored, Skipped):
+            print(stored.version)
         print(stored.sentence(), file=sys.stderr)
     return 0
 
@@ -311,6 +347,46 @@ def _stress(course, args: argparse.Namespace) -> int:
     return 0 if report.ok else 1
 
 
+def _serve(course, args: argparse.Namespace) -> int:
+    from .server.run import serve
+
+    return serve(course, host=args.host, port=args.port, workers=args.workers,
+                 base_url=args.base_url, sandbox=not args.unsafe_no_sandbox,
+                 drain_seconds=args.drain_seconds)
+
+
+def _links(course, args: argparse.Namespace) -> int:
+    from .server.run import links
+
+    if args.all and args.assignments:
+        raise CourseError("give assignments or --all, not both")
+    for a in args.assignments:
+        registry.get(a)
+    return links(course, args.assignments, args.all, args.base_url, args.csv, args.rotate)
+
+
+def _instructor_token(course, args: argparse.Namespace) -> int:
+    from .identity import new_instructor_token
+    from .server.run import link
+
+    print(link(args.base_url, new_instructor_token(course.store)))
+    return 0
+
+
+def _feedback_policy(course, args: argparse.Namespace) -> int:
+    from .policy import Policy, policy, set_policy
+
+    for a in args.assignments:
+        registry.get(a)
+    for a in args.assignments:
+        old = policy(course, a)
+        if args.before_due or args.after_due:
+            set_policy(course, a, Policy(args.before_due or old.before_due,
+                                         args.after_due or old.after_due))
+        print(f"{a}: {policy(course, a).describe()}")
+    return 0
+
+
 def _term(course, args: argparse.Namespace) -> int:
     _deadlines(course, args)
     return 0
@@ -321,7 +397,8 @@ _WITHOUT_COURSE = {"assignments": _assignments, "exam": _exam, "practice": _prac
 _IN_COURSE = {"variant": _variant, "release": _release, "collect": _collect,
               "deadline": _term, "extend": _term, "late-policy": _term, "grade": _grade,
               "feedback": _feedback, "export": _export, "similarity": _similarity,
-              "stress": _stress}
+              "stress": _stress, "serve": _serve, "links": _links,
+              "instructor-token": _instructor_token, "feedback-policy": _feedback_policy}
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,11 +1,11 @@
-"""``collect``: store a submission as nbgrader expects it, from a notebook or an LMS zip.
+"""``collect``: store a submission in the course's store, from a notebook or an LMS zip.
 
-Every version is kept: ``submitted/<student>/<A>/versions/<YYYYmmddTHHMMSSZ>-<sha8>.ipynb``
-with ``versions/index.json`` (submission time, where the time came from, sha256, when and
-from which file it was collected). The version with the latest submission time (compared at
-the zip format's two-second resolution; ties: the one collected last) is copied to
-``<A>.ipynb`` with its ``timestamp.txt``: what ``grade`` and
-nbgrader read. A notebook collected before versions existed is kept as a version first.
+Every version is kept (:mod:`autograder.store`): the same bytes of a student are stored once
+and keep their first time; the version with the latest submission time (compared at the zip
+format's two-second resolution; ties: the one that arrived last) is the one ``grade`` grades.
+Every hand-in goes through :func:`autograder.handin.hand_in`, as the course server's do: a time
+in the future or before the student's release is refused, and so is a notebook whose release
+signature names another student.
 
 The submission time is what the instructor has: ``--submitted-at`` for a single notebook
 (else the time of collection, and ``collect`` says so); for a zip member, the UTC time of its
@@ -21,11 +21,14 @@ names them: a folder ``..._file_/`` per student by default, or one flat file nam
 turns ``_`` in a name into a space, and its participant id is the assignment's, not the user
 id). No match, or two students matched equally long, refuses
 the whole zip, naming the member. A zip is checked whole before anything is stored.
+
+The release signature outranks names: a member signed by a roster student is theirs even
+when its name matches nobody, and one whose signature and name disagree is not filed (it is
+reported, the other members are stored).
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import re
 import struct
@@ -37,10 +40,13 @@ from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
 
 from . import registry
 from . import roster as roster_file
-from .course import Course, CourseError, check_student_id, write_bytes, write_json
-from .deadlines import STAMP_FORMAT, iso, parse_time, read_stamp
+from .course import Course, CourseError, check_student_id
+from .deadlines import iso, parse_time
+from .handin import check_time, hand_in
+from .identity import notebook_owner
 from .settings import MAX_SUBMISSION_BYTES as MAX_BYTES
 from .settings import ZIP_TIMEZONE
+from .store import Version
 
 _CANVAS = re.compile(r"^[^_]+_(?:LATE_)?(\d+)_(\d+)_.+$")
 _MOODLE = re.compile(r"^(.+?)_(\d+)_assignsubmission_[a-z]+_")
@@ -52,19 +58,31 @@ class Stored:
     """What ``collect`` did with one file."""
 
     student: str
-    path: Path  # the current notebook, what grade reads
+    path: Path  # the graded version's file
     version: Path  # this file's version
     submitted: datetime
     time_from: str
     current: bool  # this version is the one graded
-    new: bool  # False: the same bytes and time were stored before
+    new: bool  # False: the same bytes were stored before (their first time is kept)
+    version_id: int = 0
 
     def sentence(self) -> str:
         what = "stored" if self.new else "already stored"
         graded = ("graded: this version" if self.current
                   else "an older version: the graded one is newer")
-        return (f"{self.student}: {what} {self.version.name}, submitted {iso(self.submitted)} "
-                f"({self.time_from}); {graded}")
+        return (f"{self.student}: {what} version {self.version_id} ({self.version.name[:8]}), "
+                f"submitted {iso(self.submitted)} ({self.time_from}); {graded}")
+
+
+@dataclass
+class Skipped:
+    """A zip member ``collect`` did not file, and why."""
+
+    origin: str
+    why: str
+
+    def sentence(self) -> str:
+        return self.why
 
 
 # ---------------------------------------------------------------------- whose file
@@ -151,88 +169,20 @@ def member_time(info: zipfile.ZipInfo, zone: str = ZIP_TIMEZONE) -> tuple[dateti
 
 
 # ---------------------------------------------------------------------- storing versions
-def _index_path(course: Course, assignment: str, student: str) -> Path:
-    return course.submission_path(assignment, student).parent / "versions" / "index.json"
-
-
-def versions(course: Course, assignment: str, student: str) -> list[dict[str, str]]:
-    """The stored versions of a submission, oldest submission time first."""
-    path = _index_path(course, assignment, student)
-    if not path.exists():
-        return []
-    try:
-        entries = json.loads(path.read_text())
-    except ValueError as exc:
-        raise CourseError(f"{path}: corrupt version index ({exc})") from None
-    return sorted(entries, key=_order)
-
-
-def _order(entry: dict[str, str]) -> tuple[int, str]:
-    """Submission time at the zip format's two-second resolution, then collection order: a
-    zip member written a second after a collect is not taken for an older file.
-
-    >>> e = {"collected_at": "2014-11-21T09:00:05"}
-    >>> _order(e | {"submitted_at": "2014-11-21T09:00:01Z"}) == \\
-    ...     _order(e | {"submitted_at": "2014-11-21T09:00:00Z"})
-    True
-    """
-    return int(parse_time(entry["submitted_at"]).timestamp()) // 2, entry["collected_at"]
-
-
-def _add_version(course: Course, assignment: str, student: str, data: bytes,
-                 when: datetime, time_from: str, origin: str) -> tuple[Path, bool]:
-    folder = course.submission_path(assignment, student).parent / "versions"
-    sha = hashlib.sha256(data).hexdigest()
-    name = f"{when.strftime('%Y%m%dT%H%M%SZ')}-{sha[:8]}.ipynb"
-    path = folder / name
-    entries = versions(course, assignment, student)
-    if path.exists():
-        if path.read_bytes() != data:
-            raise CourseError(f"{origin}: {path} exists with other bytes; nothing was stored")
-        return path, False
-    write_bytes(path, data)
-    entries.append({"file": name, "submitted_at": iso(when), "time_from": time_from,
-                    "sha256": sha, "collected_at": datetime.now(UTC).isoformat(),
-                    "origin": origin})
-    write_json(_index_path(course, assignment, student), entries)
-    return path, True
-
-
-def _keep_legacy(course: Course, assignment: str, student: str) -> None:
-    """A notebook stored before versions existed becomes a version before anything else."""
-    current = course.submission_path(assignment, student)
-    if not current.exists() or _index_path(course, assignment, student).exists():
-        return
-    when = read_stamp(current.parent)
-    source = "its timestamp.txt"
-    if when is None:
-        when = datetime.fromtimestamp(current.stat().st_mtime, UTC).replace(microsecond=0)
-        source = "the file's modification time"
-    _add_version(course, assignment, student, current.read_bytes(), when,
-                 f"stored before versions were kept; {source}", str(current))
-
-
-def _update_current(course: Course, assignment: str, student: str) -> str:
-    """Copy the latest version to ``<A>.ipynb`` + ``timestamp.txt``; its file name."""
-    latest = versions(course, assignment, student)[-1]
-    current = course.submission_path(assignment, student)
-    data = (current.parent / "versions" / latest["file"]).read_bytes()
-    stamp = parse_time(latest["submitted_at"]).strftime(STAMP_FORMAT)
-    if not current.exists() or current.read_bytes() != data:
-        write_bytes(current, data)
-    stamp_path = current.parent / "timestamp.txt"
-    if not stamp_path.exists() or stamp_path.read_text() != stamp:
-        write_bytes(stamp_path, stamp.encode())
-    return latest["file"]
+def versions(course: Course, assignment: str, student: str) -> list[Version]:
+    """The stored versions of a submission, oldest submission time first (the graded one is
+    last)."""
+    return course.store.versions(assignment, student)
 
 
 def _store(course: Course, assignment: str, student: str, data: bytes, when: datetime,
            time_from: str, origin: str) -> Stored:
-    _keep_legacy(course, assignment, student)
-    version, new = _add_version(course, assignment, student, data, when, time_from, origin)
-    graded = _update_current(course, assignment, student)
-    return Stored(student, course.submission_path(assignment, student), version, when,
-                  time_from, graded == version.name, new)
+    done = hand_in(course, assignment, student, data, when, time_from, "collect", origin,
+                   strict=False)
+    current = course.store.current(assignment, student)
+    return Stored(student, course.root / current.file, course.root / done.version.file,
+                  done.version.submitted, done.version.time_from,
+                  current.id == done.version.id, done.new, done.version.id)
 
 
 def _check(course: Course, assignment: str, student: str, size: int, origin: str) -> None:
@@ -244,9 +194,19 @@ def _check(course: Course, assignment: str, student: str, size: int, origin: str
         raise CourseError(f"{origin}: larger than {MAX_BYTES // 1024**2} MB")
 
 
+def _signed_owner(course: Course, data: bytes) -> str | None:
+    """The student the notebook's release signature names, or None (unsigned or unreadable)."""
+    try:
+        kind, owner = notebook_owner(course.signing_key, json.loads(data))
+    except (ValueError, RecursionError):
+        return None
+    return owner if kind == "signed" else None
+
+
 # ---------------------------------------------------------------------- the command
 def collect(course: Course, assignment: str, file: Path, student: str | None,
-            submitted_at: str | None = None, zip_timezone: str = ZIP_TIMEZONE) -> list[Stored]:
+            submitted_at: str | None = None,
+            zip_timezone: str = ZIP_TIMEZONE) -> list[Stored | Skipped]:
     """Store ``file`` (a notebook, or a zip of notebooks); what was stored, per file."""
     registry.get(assignment)
     file = Path(file)
@@ -266,13 +226,17 @@ def collect(course: Course, assignment: str, file: Path, student: str | None,
     else:
         when = datetime.now(UTC).replace(microsecond=0)
         time_from = "no --submitted-at: the time of collection"
-    size = file.stat().st_size
-    _check(course, assignment, student, size, str(file))
-    return [_store(course, assignment, student, file.read_bytes(), when, time_from, str(file))]
+    _check(course, assignment, student, file.stat().st_size, str(file))
+    data = file.read_bytes()
+    signed = _signed_owner(course, data)
+    if signed is not None and signed != student:
+        raise CourseError(f"{file}: its release signature says it is {signed}'s notebook, "
+                          f"not {student}'s; nothing was stored")
+    return [_store(course, assignment, student, data, when, time_from, str(file))]
 
 
 def _collect_zip(course: Course, assignment: str, file: Path, student: str | None,
-                 zone: str) -> list[Stored]:
+                 zone: str) -> list[Stored | Skipped]:
     known = {s: {} for s in course.roster(assignment)}
     extra = roster_file.load(course)
     known = {s: extra.get(s, {}) for s in known}
@@ -282,25 +246,41 @@ def _collect_zip(course: Course, assignment: str, file: Path, student: str | Non
                        and not m.is_dir() and "__MACOSX" not in m.filename]
             if not members:
                 raise CourseError(f"{file}: the zip holds no .ipynb file")
-            checked = []
+            checked: list = []
             for m in members:  # every member is checked before anything is stored
-                origin = f"{file}:{m.filename}"
-                if student and len(members) == 1:
-                    who = student
-                else:
-                    try:
-                        who = student_of(m.filename, known)
-                    except CourseError as exc:
-                        raise CourseError(f"{file}: {exc}") from None
-                _check(course, assignment, who, m.file_size, origin)
-                when, time_from = member_time(m, zone)
-                if _CANVAS.match(Path(m.filename).parts[0]) and "_LATE_" in m.filename:
-                    time_from += "; Canvas marked it LATE"
-                data = zf.read(m)
-                if len(data) > MAX_BYTES:
-                    raise CourseError(f"{origin}: larger than {MAX_BYTES // 1024**2} MB")
-                checked.append((who, data, when, time_from, origin))
+                checked.append(_member(course, assignment, file, zf, m, known,
+                                       student if len(members) == 1 else None, zone))
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, NotImplementedError) as exc:
         raise CourseError(f"{file}: a broken zip archive ({exc}); nothing was stored") \
             from None
-    return [_store(course, assignment, *item) for item in checked]
+    return [item if isinstance(item, Skipped) else _store(course, assignment, *item)
+            for item in checked]
+
+
+def _member(course: Course, assignment: str, file: Path, zf: zipfile.ZipFile,
+            m: zipfile.ZipInfo, known: dict, student: str | None, zone: str):
+    """``(student, data, time, time_from, origin)`` of one member, a :class:`Skipped` when its
+    signature and its name disagree, or CourseError (the whole zip is refused)."""
+    origin = f"{file}:{m.filename}"
+    if m.file_size > MAX_BYTES:
+        raise CourseError(f"{origin}: larger than {MAX_BYTES // 1024**2} MB")
+    data = zf.read(m)
+    if len(data) > MAX_BYTES:
+        raise CourseError(f"{origin}: larger than {MAX_BYTES // 1024**2} MB")
+    signed = _signed_owner(course, data)
+    try:
+        named = student or student_of(m.filename, known)
+    except CourseError as exc:
+        if signed not in known:  # the signature outranks names; without one, refuse
+            raise CourseError(f"{file}: {exc}") from None
+        named = None
+    if signed is not None and named is not None and signed != named:
+        return Skipped(origin, f"{origin}: not filed: its release signature says it is "
+                       f"{signed}'s notebook, but its name says {named}'s")
+    who = signed or named
+    _check(course, assignment, who, len(data), origin)
+    when, time_from = member_time(m, zone)
+    if _CANVAS.match(Path(m.filename).parts[0]) and "_LATE_" in m.filename:
+        time_from += "; Canvas marked it LATE"
+    check_time(course, assignment, who, when, origin)
+    return who, data, when, time_from, origin

@@ -9,8 +9,11 @@ Layout of ``DIR`` (nbgrader's own steps plus what this package adds)::
     release/<A>/<A>.ipynb       nbgrader's release (parameters of the exam)
     release/<A>/<student>/<A>.ipynb   that student's copy, their parameters in the locked cell
     variants/<A>/<student>.json       that student's variant + answer key (never regenerated)
-    submitted/<student>/<A>/<A>.ipynb (+ timestamp.txt)    what ``collect`` stored
-    autograder/rebuilt/<student>/<A>/  what nbgrader autogrades (release + answer sources)
+    course.db                   the store: every version handed in, grading jobs and results,
+                                release times, the server's tokens (see autograder.store)
+    submitted/<student>/<A>/versions/<sha256>.ipynb   the bytes of each version handed in
+    autograder/rebuilt/<student>/<A>/  what nbgrader autogrades (release + answer sources, and
+                                the graded version's timestamp.txt)
     autograder/results/<A>/<student>.json   check results and grading status
     autograded/, feedback/      nbgrader's steps
 """
@@ -99,7 +102,48 @@ def _write_empty_gradebook(path: Path) -> None:
     write_bytes(path, _EMPTY_GRADEBOOK[0])
 
 
-class Course:
+class Layout:
+    """Every path of a course directory, in one place (no side effects: nbgrader's
+    preprocessors, which get only the directory, use it too).
+
+    >>> Layout(Path("/c")).results_path("a", "ann").as_posix()
+    '/c/autograder/results/a/ann.json'
+    """
+
+    def __init__(self, root: Path | str) -> None:
+        self.root = Path(root)
+
+    def path(self, *parts: str) -> Path:
+        return self.root.joinpath(*parts)
+
+    def variant_path(self, assignment: str, student: str) -> Path:
+        return self.path("variants", assignment, f"{check_student_id(student)}.json")
+
+    def release_path(self, assignment: str, student: str | None = None) -> Path:
+        if student is None:
+            return self.path("release", assignment, f"{assignment}.ipynb")
+        return self.path("release", assignment, check_student_id(student), f"{assignment}.ipynb")
+
+    def results_path(self, assignment: str, student: str) -> Path:
+        return self.path("autograder", "results", assignment, f"{check_student_id(student)}.json")
+
+    def rebuilt_dir(self, assignment: str, student: str) -> Path:
+        """What nbgrader autogrades: the rebuilt notebook and its ``timestamp.txt``."""
+        return self.path("autograder", "rebuilt", check_student_id(student), assignment)
+
+    def feedback_path(self, assignment: str, student: str) -> Path:
+        return self.path("feedback", student, assignment, f"{assignment}.html")
+
+    def version_feedback_path(self, assignment: str, student: str, version_id: int) -> Path:
+        """The feedback page of one graded version (what the course server shows)."""
+        return self.path("autograder", "feedback", assignment, check_student_id(student),
+                         f"{int(version_id)}.html")
+
+    def lock_path(self, name: str) -> Path:
+        return self.path("autograder", f"{name}.lock")
+
+
+class Course(Layout):
     """A course directory, set up on first use.
 
     >>> import tempfile
@@ -110,7 +154,8 @@ class Course:
 
     def __init__(self, root: Path | str) -> None:
         _tools_on_path()
-        self.root = Path(root).resolve()
+        super().__init__(Path(root).resolve())
+        self._store = None
         if self.root.exists() and not self.root.is_dir():
             raise CourseError(f"{self.root} is not a directory")
         state = self.root / "autograder.json"
@@ -176,26 +221,25 @@ class Course:
         api.log.setLevel(logging.ERROR)
         return api
 
-    # ------------------------------------------------------------------ paths
-    def path(self, *parts: str) -> Path:
-        return self.root.joinpath(*parts)
+    # ------------------------------------------------------------------ store, signatures
+    @property
+    def store(self):
+        """The course's store (:mod:`autograder.store`), opened once per Course; notebooks
+        stored before the store existed are imported into it on first use."""
+        if self._store is None:
+            from .legacy import import_legacy
+            from .store import Store
 
-    def variant_path(self, assignment: str, student: str) -> Path:
-        return self.path("variants", assignment, f"{check_student_id(student)}.json")
+            self._store = Store(self.root)
+            import_legacy(self)
+        return self._store
 
-    def release_path(self, assignment: str, student: str | None = None) -> Path:
-        if student is None:
-            return self.path("release", assignment, f"{assignment}.ipynb")
-        return self.path("release", assignment, check_student_id(student), f"{assignment}.ipynb")
+    @property
+    def signing_key(self) -> bytes:
+        """The key of the release signatures (derived from the course seed)."""
+        from .identity import derived_key
 
-    def submission_path(self, assignment: str, student: str) -> Path:
-        return self.path("submitted", check_student_id(student), assignment, f"{assignment}.ipynb")
-
-    def results_path(self, assignment: str, student: str) -> Path:
-        return self.path("autograder", "results", assignment, f"{check_student_id(student)}.json")
-
-    def feedback_path(self, assignment: str, student: str) -> Path:
-        return self.path("feedback", student, assignment, f"{assignment}.html")
+        return derived_key(self.seed, "release-signature")
 
     # ------------------------------------------------------------------ variants
     def stored_variant(self, assignment: str, student: str) -> dict[str, Any] | None:
@@ -226,9 +270,7 @@ class Course:
         known: set[str] = set()
         for a in registry.names():
             known.update(self.roster(a))
-        sub = self.path("submitted")
-        if sub.exists():
-            known.update(p.name for p in sub.iterdir() if p.is_dir())
+        known.update(self.store.students_with_versions())
         with self.gradebook() as gb:
             known.update(s.id for s in gb.students)
         return sorted(known)
@@ -260,8 +302,12 @@ class Course:
         return master
 
     def _write_student_release(self, assignment: str, variant: dict[str, Any]) -> list[Path]:
+        from .identity import sign
+
         master = notebooks.read(self.release_path(assignment))
         nb = notebooks.personalize(master, variant)
+        meta = nb.metadata["autograder"]
+        meta["signature"] = sign(self.signing_key, meta)  # whose notebook it is, verifiably
         path = notebooks.write(nb, self.release_path(assignment, variant["student"]))
         written = [path]
         extras = registry.get(assignment).hook("release_files")
@@ -287,6 +333,7 @@ class Course:
                 variant, released = self.variant(assignment, check_student_id(student))
                 if not released:
                     write_json(self.variant_path(assignment, student), variant)
+                self.store.record_release(assignment, student)
                 gb.update_or_create_student(student)
                 written += self._write_student_release(assignment, variant)
         return written

@@ -252,9 +252,9 @@ class Lateness:
         return text + f"; {self.penalty:g} points off."
 
 
-def lateness(root: Path, assignment: str, student: str, score: float) -> Lateness | None:
-    """The lateness of the stored submission of ``student`` (None: no submission time)."""
-    submitted = read_stamp(Path(root) / "submitted" / student / assignment)
+def lateness(root: Path, assignment: str, student: str, score: float,
+             submitted: datetime | None) -> Lateness | None:
+    """The lateness of a submission made at ``submitted`` (None: no submission time)."""
     if submitted is None:
         return None
     deadline = due_of(root, assignment, student)

@@ -92,11 +92,12 @@ def _hours(seconds: float | None) -> str:
 def rows(course: Course) -> list[dict[str, str]]:
     """The export rows, sorted by student then assignment order."""
     scores = _scores(course)
+    handed_in = course.store.handed_in()
     out = []
     for student in course.students():
         for a in registry.names():
             released = course.stored_variant(a, student) is not None
-            submitted = course.submission_path(a, student).exists()
+            submitted = (a, student) in handed_in
             if not (released or submitted):
                 continue
             score, penalty, late = scores.get((student, a), (None, 0.0, None))

@@ -17,6 +17,7 @@ from typing import Any
 
 from . import registry
 from .course import Course, CourseError
+from .store import file_lock
 
 _REMOTE = re.compile(r"<script[^>]+src=\"https?://[^\"]*\"[^>]*>\s*</script>", re.S)
 #: Added to every page: pictures shrink to the column (a student's drawing is 1080 px wide and
@@ -67,21 +68,27 @@ def generate(
     api = _api(course)
     written = []
     for student in students:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            result = api.generate_feedback(assignment, student, force=True)
-        path = course.feedback_path(assignment, student)
-        if not result["success"] or not path.exists():
-            raise CourseError(f"feedback for {student}/{assignment} failed: "
-                              f"{(result.get('error') or result.get('log') or '')[-1500:]}")
-        html = path.read_text()
-        cleaned = polished(html)
-        if cleaned != html:
-            path.write_text(cleaned)
-        written.append(path)
+        with file_lock(course.lock_path("gradebook")):  # not while a version is recorded
+            written.append(page(course, assignment, student, api))
         if progress:
             progress(1)
     return written
+
+
+def page(course: Course, assignment: str, student: str, api: Any = None) -> Path:
+    """nbgrader's feedback page of ``student``'s autograded notebook, polished; its path."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = (api or _api(course)).generate_feedback(assignment, student, force=True)
+    path = course.feedback_path(assignment, student)
+    if not result["success"] or not path.exists():
+        raise CourseError(f"feedback for {student}/{assignment} failed: "
+                          f"{(result.get('error') or result.get('log') or '')[-1500:]}")
+    html = path.read_text()
+    cleaned = polished(html)
+    if cleaned != html:
+        path.write_text(cleaned)
+    return path
 
 
 def check_zip_dest(dest: Path) -> Path:

@@ -19,7 +19,6 @@ import base64
 import hashlib
 import json
 import os
-import shutil
 import time
 import warnings
 from collections.abc import Callable, Iterable
@@ -30,11 +29,18 @@ from typing import Any
 
 import numpy as np
 
-from . import checks, notebooks, registry
-from .course import Course, CourseError, write_json
+from . import checks, deadlines, notebooks, registry
+from .course import Course, CourseError, write_bytes, write_json
+from .deadlines import STAMP_FORMAT
+
+#: Lease of a command-line ``grade`` on its versions' jobs: the whole batch (a process that
+#: dies leaves them to :meth:`Store.requeue_stale`).
+CLI_LEASE_SECONDS = 6 * 3600.0
 from .execution import Limits, RunResult, SandboxUnavailable, run_notebook, sandbox_status
 from .protocol import PartResult, Plan
 from .results import CellRecord, Result, Status
+from .store import Job as StoreJob
+from .store import Version, file_lock, owner_name
 from .settings import (
     MAX_FIGURE_BYTES,
     MAX_MESSAGE_CHARS,
@@ -67,6 +73,8 @@ class Job:
     message: str = ""
     sha256: str = ""
     probe_seed: str = ""
+    version: Version | None = None
+    lease: StoreJob | None = None  # the store's job this grading fulfils
 
     @property
     def exports(self) -> dict[str, str] | None:
@@ -150,23 +158,23 @@ def practice_notice(submission: Any, filename: str) -> str:
             "practice set do not.")
 
 
-def _read(job: Job, path: Any) -> Any:
+def _read(job: Job, path: Any, name: str) -> Any:
     """The parsed submission, or None with the job's status saying why it is unusable."""
     try:
         raw = path.read_bytes()
     except OSError as exc:
-        job.status, job.message = Status.UNREADABLE, f"{path.name}: {exc.strerror or exc}"
+        job.status, job.message = Status.UNREADABLE, f"{name}: {exc.strerror or exc}"
         return None
     job.sha256 = hashlib.sha256(raw).hexdigest()
     if len(raw) > MAX_SUBMISSION_BYTES:
         job.status, job.message = Status.UNREADABLE, (
-            f"{path.name} is larger than {MAX_SUBMISSION_BYTES // 1024**2} MB")
+            f"{name} is larger than {MAX_SUBMISSION_BYTES // 1024**2} MB")
         return None
     job.status, job.message = _raw_notebook(raw)
     if job.status != Status.GRADED:
         return None
     try:  # the bytes already read, not the file a second time
-        return notebooks.parse(raw, path.name)
+        return notebooks.parse(raw, name)
     except ValueError as exc:
         job.status, job.message = Status.UNREADABLE, str(exc)
         return None
@@ -186,11 +194,13 @@ def probe_seed(course_seed: str, assignment: str, sha256: str) -> str:
     return hashlib.sha256(key).hexdigest()[:32]
 
 
-def prepare(course: Course, assignment: str, student: str) -> Job:
-    """Read the submission and rebuild it onto the student's own release template."""
+def prepare(course: Course, assignment: str, student: str,
+            version: Version | None = None) -> Job:
+    """Read the submission (``version``, default the student's graded one) and rebuild it onto
+    the student's own release template."""
     job = Job(student)
-    path = course.submission_path(assignment, student)
-    if not path.exists():
+    job.version = version or course.store.current(assignment, student)
+    if job.version is None:
         job.status, job.message = Status.NOT_SUBMITTED, (
             f"{student} has no submission of {assignment}")
         return job
@@ -201,19 +211,20 @@ def prepare(course: Course, assignment: str, student: str) -> Job:
             "the submission was not graded")
         return job
     template = course.student_template(assignment, student)
-    submission = _read(job, path)
+    name = f"{assignment}.ipynb (version {job.version.id})"
+    submission = _read(job, course.root / job.version.file, name)
     answers = notebooks.answer_sources(submission, template)
     if submission is not None and not answers:
         other = _other_assignment(submission, assignment)
         if other:
             job.status, job.message = Status.WRONG_ASSIGNMENT, (
-                f"{path.name} is the notebook of {other}, not of {assignment}")
+                f"{name} is the notebook of {other}, not of {assignment}")
         else:
             job.status, job.message = Status.NO_ANSWERS, (
-                f"{path.name} has none of the answer cells of {assignment}")
+                f"{name} has none of the answer cells of {assignment}")
     job.rebuilt = notebooks.rebuild(template, answers)
     if job.status == Status.GRADED:
-        job.message = practice_notice(submission, path.name)
+        job.message = practice_notice(submission, name)
         job.probe_seed = probe_seed(course.seed, assignment, job.sha256)
         job.plan = checks.plan(job.variant, np.random.default_rng(int(job.probe_seed, 16)))
     return job
@@ -275,12 +286,11 @@ def _cap(text: str, limit: int) -> str:
 
 
 def record_in_gradebook(course: Course, assignment: str, job: Job) -> None:
-    """nbgrader autograde of the rebuilt notebook with :class:`RecordChecks` (no kernel)."""
-    folder = course.path("autograder", "rebuilt", job.student, assignment)
+    """nbgrader autograde of the rebuilt notebook with :class:`RecordChecks` (no kernel); its
+    ``timestamp.txt`` is the graded version's submission time."""
+    folder = course.rebuilt_dir(assignment, job.student)
     notebooks.write(job.rebuilt, folder / f"{assignment}.ipynb")
-    stamp = course.path("submitted", job.student, assignment, "timestamp.txt")
-    if stamp.exists():
-        shutil.copyfile(stamp, folder / "timestamp.txt")
+    write_bytes(folder / "timestamp.txt", job.version.submitted.strftime(STAMP_FORMAT).encode())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # SQLAlchemy 2.1 SAWarnings from nbgrader: harmless
         outcome = _api(course).autograde(assignment, job.student, force=True, create=True)
@@ -327,50 +337,68 @@ def _api(course: Course):
 
 
 def submitted_students(course: Course, assignment: str) -> list[str]:
-    folder = course.path("submitted")
-    if not folder.exists():
-        return []
-    return sorted(p.name for p in folder.iterdir()
-                  if (p / assignment / f"{assignment}.ipynb").exists())
+    """Students with at least one stored version of ``assignment``."""
+    return course.store.students_with_versions(assignment)
 
 
-def _prepare_all(course: Course, assignment: str,
-                 names: list[str]) -> tuple[list[Job], dict[str, Result]]:
+def _prepare_all(course: Course, assignment: str, wanted: list[tuple[str, Version | None]]
+                 ) -> tuple[list[Job], dict[str, Result]]:
     """Jobs for the students whose submission could be read; results for those that failed."""
     prepared, failed = [], {}
-    for s in names:
+    for s, version in wanted:
         try:
-            prepared.append(prepare(course, assignment, s))
+            prepared.append(prepare(course, assignment, s, version))
         except CourseError as exc:  # e.g. a folder in submitted/ that is no student id
             failed[s] = Result(assignment, s, Status.ERROR, str(exc)[:MAX_MESSAGE_CHARS])
         except Exception as exc:  # noqa: BLE001 - one submission never stops the batch
             job = Job(s, variant=course.stored_variant(assignment, s), status=Status.ERROR,
                       message=f"grader error reading the submission: {type(exc).__name__}: "
-                              f"{exc}")
+                              f"{exc}", version=version or course.store.current(assignment, s))
             job.rebuilt = notebooks.rebuild(course.student_template(assignment, s), {})
             prepared.append(job)
     return prepared, failed
 
 
-def _finish(course: Course, assignment: str, job: Job, run: RunResult | None) -> Result:
-    """Check, store the result file, and record it in the gradebook (roster students only)."""
+#: Called under the gradebook lock right after a version is recorded (the course server
+#: writes that version's feedback page there); returns the page's path, or "".
+AfterRecord = Callable[[Job, Result], str]
+
+
+def _finish(course: Course, assignment: str, job: Job, run: RunResult | None, owner: str,
+            after_record: AfterRecord | None = None) -> Result:
+    """Check, then store the result: in the store (tied to the version graded), and, while the
+    version is still the student's latest, in the result file and nbgrader's gradebook."""
     if job.status == Status.NOT_SUBMITTED:  # nothing to grade, nothing stored
         return Result(assignment, job.student, job.status, job.message)
     result = evaluate(job, run, assignment)
     path = course.results_path(assignment, job.student)
-    write_json(path, result.to_json())
-    if job.variant is None:  # not on the roster: never in the gradebook
-        return result
-    started = time.perf_counter()
-    try:
-        record_in_gradebook(course, assignment, job)
-    except Exception as exc:  # noqa: BLE001 - named in export; the batch goes on
-        result.status = Status.ERROR
-        result.message = f"recording in the gradebook failed: {exc}"[:MAX_SENTENCE_CHARS]
-    else:
-        result.recorded = True
-    result.record_seconds = round(time.perf_counter() - started, 3)
-    write_json(path, result.to_json())
+    feedback = ""
+    # One recorder at a time across processes (grade, collect and serve may run together):
+    # the result file and the gradebook always hold the same, latest, version.
+    with file_lock(course.lock_path("gradebook")):
+        current = course.store.current(assignment, job.student)
+        latest = current is not None and current.id == job.version.id
+        if latest:
+            write_json(path, result.to_json())
+        if latest and job.variant is not None:  # not on the roster: never in the gradebook
+            started = time.perf_counter()
+            try:
+                record_in_gradebook(course, assignment, job)
+            except Exception as exc:  # noqa: BLE001 - named in export; the batch goes on
+                result.status = Status.ERROR
+                result.message = f"recording in the gradebook failed: {exc}"[:MAX_SENTENCE_CHARS]
+            else:
+                result.recorded = True
+            result.record_seconds = round(time.perf_counter() - started, 3)
+            write_json(path, result.to_json())
+            if result.recorded and after_record is not None:
+                feedback = after_record(job, result)
+    if job.lease is not None:
+        late = deadlines.lateness(course.root, assignment, job.student, result.score,
+                                  job.version.submitted)
+        course.store.complete(job.lease.id, owner, result.to_json(), recorded=result.recorded,
+                              late_by=late.seconds_late if late and late.deadline else None,
+                              penalty=late.penalty if late else None, feedback=feedback)
     return result
 
 
@@ -383,11 +411,15 @@ def grade(
     sandbox: bool = True,
     limits: Limits | None = None,
     progress: Callable[[int], Any] | None = None,
+    versions: list[Version] | None = None,
+    owner: str | None = None,
+    after_record: AfterRecord | None = None,
 ) -> list[Result]:
-    """Grade the submissions of ``students`` (default: all submitted) and record them.
+    """Grade the latest versions of ``students`` (default: all who handed in) and record them.
 
-    ``jobs`` kernels run at once (default: the machine's cores). Returns the results in
-    student order. Raises :class:`SandboxUnavailable` before anything runs when ``sandbox``
+    ``versions``: grade these versions instead (the course server's leased jobs, ``owner``
+    its lease). ``jobs`` kernels run at once (default: the machine's cores). Returns the
+    results in order. Raises :class:`SandboxUnavailable` before anything runs when ``sandbox``
     is asked for and bubblewrap does not work. Nothing one submission does stops the batch.
     """
     from .nbgrader_ext import batch_gradebook
@@ -398,12 +430,21 @@ def grade(
         if not works:
             raise SandboxUnavailable(why)
     course.ensure_master(assignment)
-    names = sorted(set(students)) if students is not None else submitted_students(course,
-                                                                                   assignment)
-    prepared, results = _prepare_all(course, assignment, names)
+    owner = owner or owner_name()
+    if versions is None:
+        names = sorted(set(students)) if students is not None else submitted_students(
+            course, assignment)
+        prepared, results = _prepare_all(course, assignment, [(s, None) for s in names])
+        for job in prepared:  # a command-line grade is a job of the store like any other
+            if job.version is not None:
+                job.lease = course.store.claim(owner, version_id=job.version.id,
+                                               lease=CLI_LEASE_SECONDS)
+    else:
+        names = [v.student for v in versions]
+        prepared, results = _prepare_all(course, assignment, [(v.student, v) for v in versions])
 
     def finish(job: Job, run: RunResult | None) -> None:
-        results[job.student] = _finish(course, assignment, job, run)
+        results[job.student] = _finish(course, assignment, job, run, owner, after_record)
         if progress and job.status != Status.NOT_SUBMITTED:
             progress(1)
 
@@ -411,7 +452,7 @@ def grade(
     workers = max(1, jobs or os.cpu_count() or 1)
     # One Gradebook session records the whole batch (see nbgrader_ext); recording runs in this
     # thread while the pool's kernels run, one submission at a time, so the gradebook has a
-    # single writer: the grader process.
+    # single writer in this process (and the gradebook lock keeps other processes out).
     with batch_gradebook(course.db_url), \
             ThreadPoolExecutor(max_workers=workers, thread_name_prefix="grade") as pool:
         futures = {pool.submit(run_notebook, notebooks.for_execution(j.rebuilt),
@@ -434,6 +475,33 @@ def grade(
                 run = None
             finish(job, run)
     return [results[s] for s in names]
+
+
+def grade_one(course: Course, lease: StoreJob, owner: str, *, sandbox: bool = True,
+              limits: Limits | None = None, after_record: AfterRecord | None = None) -> Result:
+    """Grade the version of one leased job of the store (the course server's workers): the
+    same rebuild, sandboxed run, checks and recording as :func:`grade`, for one version. A
+    grader failure raises (the caller gives the job back); the student's never does."""
+    version = course.store.version(lease.version_id)
+    assignment = version.assignment
+    if sandbox:
+        works, why = sandbox_status()
+        if not works:
+            raise SandboxUnavailable(why)
+    course.ensure_master(assignment)
+    prepared, failed = _prepare_all(course, assignment, [(version.student, version)])
+    if failed:  # e.g. no longer a valid student id: stored as that error, never recorded
+        result = failed[version.student]
+        course.store.complete(lease.id, owner, result.to_json(), recorded=False,
+                              late_by=None, penalty=None)
+        return result
+    job = prepared[0]
+    job.lease = lease
+    run = None
+    if job.plan is not None:
+        run = run_notebook(notebooks.for_execution(job.rebuilt), exports=job.exports,
+                           limits=limits or Limits(), sandbox=sandbox)
+    return _finish(course, assignment, job, run, owner, after_record)
 
 
 def load_result(course: Course, assignment: str, student: str) -> Result | None:

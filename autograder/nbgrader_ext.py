@@ -43,6 +43,7 @@ from nbgrader.preprocessors import AssignLatePenalties, NbGraderPreprocessor, Sa
 from traitlets import Type, Unicode
 
 from . import deadlines, notebooks, registry
+from .course import Layout
 from .protocol import PartResult
 from .registry import PARAMS_CELL
 from .report import report_markdown
@@ -59,8 +60,9 @@ class RecordChecks(NbGraderPreprocessor):
         info = resources["nbgrader"]
         assignment, student = info["assignment"], info["student"]
         root = Path(self.course_root)
-        results_file = root / "autograder" / "results" / assignment / f"{student}.json"
-        variant_file = root / "variants" / assignment / f"{student}.json"
+        layout = Layout(root)
+        results_file = layout.results_path(assignment, student)
+        variant_file = layout.variant_path(assignment, student)
         if not results_file.exists() or not variant_file.exists():
             raise ValueError(f"no check results for {student}/{assignment}: run grade first")
         result = Result.from_json(json.loads(results_file.read_text()))
@@ -81,7 +83,8 @@ class RecordChecks(NbGraderPreprocessor):
                 cell.outputs = [_figure_output(result.figures[gid])]
             cell.outputs.extend(drawn.get(gid, []))
         nb.cells.insert(0, new_markdown_cell(report_markdown(result)))
-        late = deadlines.lateness(root, assignment, student, result.score)
+        late = deadlines.lateness(root, assignment, student, result.score,
+                                  deadlines.read_stamp(layout.rebuilt_dir(assignment, student)))
         if late is not None:
             nb.cells.insert(1, new_markdown_cell(f"**Submission time.** {late.sentence()}"))
         return nb, resources

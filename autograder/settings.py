@@ -70,3 +70,16 @@ LATE_PERCENT_PER_DAY = 10.0
 LATE_PERCENT_CAP = 50.0
 #: The time zone of a zip member's DOS date (it has none) when the zip carries no UTC time.
 ZIP_TIMEZONE = "UTC"
+
+# ------------------------------------------------------------------ hand-ins and the course server
+#: Seconds a submission time may lie in the future (clocks differ a little; a time further
+#: ahead, e.g. ``--submitted-at 2099-12-31``, would stay the graded version for ever).
+CLOCK_SKEW = 300
+#: Hand-ins one student may make in :data:`HANDIN_WINDOW` seconds before the server answers
+#: 429 (refused ones count: they cost the server as much).
+HANDINS_PER_WINDOW = 10
+HANDIN_WINDOW = 600
+#: What the feedback of a graded version may show, before and after the due date, unless
+#: ``feedback-policy`` says otherwise: ``none`` (nothing), ``score`` (the score and each
+#: part's points, no sentence: those name expected values), ``full`` (the feedback page).
+FEEDBACK_POLICY = {"before_due": "score", "after_due": "full"}

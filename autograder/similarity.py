@@ -72,9 +72,11 @@ def normalised(code: str) -> list[str]:
 
 def _code(course: Course, assignment: str, student: str) -> dict[str, list[str]]:
     """The student's answer cells, normalised, leaving out those they did not touch."""
-    path = course.submission_path(assignment, student)
+    version = course.store.current(assignment, student)
+    if version is None:
+        return {}
     try:
-        submission = notebooks.read(path)
+        submission = notebooks.read(course.root / version.file)
         template = course.student_template(assignment, student)
     except (ValueError, OSError):
         return {}

@@ -138,6 +138,7 @@ def _full_path(course: Course, assignment: str, students: list[str], seed: str, 
                jobs: int | None, sandbox: bool) -> list[str]:
     """Release, submit, grade through nbgrader, check the gradebook; solution then release."""
     from .grading import grade
+    from .handin import submit
 
     spec = registry.get(assignment)
     failures = []
@@ -145,8 +146,8 @@ def _full_path(course: Course, assignment: str, students: list[str], seed: str, 
     course.release(assignment, students)
     for student in students:
         variant = course.stored_variant(assignment, student)
-        notebooks.write(_solution_submission(source, variant),
-                        course.submission_path(assignment, student))
+        submit(course, assignment, student,
+               notebooks.dumps(_solution_submission(source, variant)))
     # The instructor solution imports the solvers, which the sandbox hides: trusted, unsandboxed.
     for result in grade(course, assignment, students, jobs=jobs, sandbox=False):
         got = _gradebook_score(course, assignment, result.student)
@@ -155,7 +156,7 @@ def _full_path(course: Course, assignment: str, students: list[str], seed: str, 
                             f"status {result.status}")
     for student in students:
         release = course.release_path(assignment, student)
-        course.submission_path(assignment, student).write_bytes(release.read_bytes())
+        submit(course, assignment, student, release.read_bytes())
     for result in grade(course, assignment, students, jobs=jobs, sandbox=sandbox):
         got = _gradebook_score(course, assignment, result.student)
         if got != 0:

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import os
 import secrets
-import shutil
 import zlib
 
 import numpy as np
 import pytest
 
-from autograder import grading, notebooks
+from autograder import grading, handin, notebooks
 from autograder.course import Course
 
 from .fixtures.samples import fill, honest, wrong
@@ -23,7 +22,26 @@ collect_ignore = ["fixtures/planar_2r"]
 
 def submit(course: Course, assignment: str, student: str, answers: dict[str, str]) -> None:
     nb = fill(course.student_template(assignment, student), answers)
-    notebooks.write(nb, course.submission_path(assignment, student))
+    handin.submit(course, assignment, student, notebooks.dumps(nb))
+
+
+def release_at(course: Course, assignment: str, when: str) -> None:
+    """Date the release of ``assignment`` (every student released so far) at ``when`` (ISO
+    UTC), as if it had been released then: a hand-in may not predate its release, and the
+    tests of a term hand in at 2014 times."""
+    from autograder.deadlines import iso, parse_time
+
+    with course.store.transaction() as db:
+        db.execute("UPDATE releases SET released_at = ? WHERE assignment = ?",
+                   (iso(parse_time(when)), assignment))
+
+
+def unsigned(text: str | bytes) -> str:
+    """A notebook's text without its release signature (``metadata.autograder``): a notebook
+    whose owner only its name (or the hand-in) can tell."""
+    nb = notebooks.parse(text.encode() if isinstance(text, str) else text, "notebook")
+    nb.metadata.pop("autograder", None)
+    return notebooks.dumps(nb)
 
 
 @pytest.fixture(scope="session")
@@ -39,15 +57,12 @@ def graded_course(tmp_path_factory):
     for a in ASSIGNMENTS:
         for student, answers in (("honest", honest), ("wrong", wrong)):
             submit(course, a, student, answers(a, course.stored_variant(a, student)))
-        path = course.submission_path(a, "untouched")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(course.release_path(a, "untouched"), path)
-    bad = course.submission_path("transmission", "broken")
-    bad.parent.mkdir(parents=True, exist_ok=True)
-    bad.write_text('{"cells": [ this is not json')
-    other = course.submission_path("transmission", "other")
-    other.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(course.release_path("puma_dh", "honest"), other)
+        handin.submit(course, a, "untouched", course.release_path(a, "untouched").read_bytes())
+    handin.submit(course, "transmission", "broken", '{"cells": [ this is not json')
+    # a classmate's signed notebook is refused at hand-in; an unsigned one gets this far
+    other = notebooks.read(course.release_path("puma_dh", "honest"))
+    del other.metadata["autograder"]
+    handin.submit(course, "transmission", "other", notebooks.dumps(other))
     records = {a: {r.student: r for r in grading.grade(course, a, jobs=2, sandbox=True)}
                for a in ASSIGNMENTS}
     return course, records

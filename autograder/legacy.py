@@ -1,0 +1,59 @@
+"""Courses made before the store: their hand-ins move into it once, nothing is lost.
+
+Before :mod:`autograder.store`, ``collect`` kept ``submitted/<student>/<A>/versions/`` with an
+``index.json`` (and, before that, only ``<A>.ipynb`` + ``timestamp.txt``). On the first use of
+the store, every such version is added with the time its index (or timestamp) recorded, and
+the old files are left where they are (renamed ``index.json.imported``, so it happens once).
+"""
+
+from __future__ import annotations
+
+import json
+from datetime import UTC, datetime
+from typing import TYPE_CHECKING
+
+from .deadlines import parse_time, read_stamp
+
+if TYPE_CHECKING:
+    from .course import Course
+
+_DONE = "legacy_import"
+
+
+def import_legacy(course: Course) -> int:
+    """Import the course's pre-store hand-ins (once); how many versions were added."""
+    store = course._store
+    if store.meta(_DONE) is not None:
+        return 0
+    added = 0
+    submitted = course.path("submitted")
+    for folder in sorted(submitted.glob("*/*")) if submitted.exists() else []:
+        student, assignment = folder.parent.name, folder.name
+        index = folder / "versions" / "index.json"
+        if index.exists():
+            try:
+                entries = json.loads(index.read_text())
+            except ValueError:
+                entries = []
+            for e in entries:
+                path = folder / "versions" / str(e.get("file", ""))
+                if path.is_file():
+                    when = parse_time(e["submitted_at"])
+                    _, new = store.add_version(assignment, student, path.read_bytes(), when,
+                                               f"{e.get('time_from', '')} (imported)",
+                                               "import", str(e.get("origin", path)),
+                                               enqueue=False)
+                    added += new
+            index.rename(index.with_name("index.json.imported"))
+        current = folder / f"{assignment}.ipynb"
+        if current.is_file():
+            when = read_stamp(folder)
+            source = "its timestamp.txt (imported)"
+            if when is None:
+                when = datetime.fromtimestamp(current.stat().st_mtime, UTC)
+                source = "the file's modification time (imported; unverified)"
+            _, new = store.add_version(assignment, student, current.read_bytes(), when, source,
+                                       "import", str(current), enqueue=False)
+            added += new
+    store.set_meta(_DONE, datetime.now(UTC).isoformat(timespec="seconds"))
+    return added

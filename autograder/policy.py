@@ -1,0 +1,85 @@
+"""What a student may see of a graded version, before and after the due date: the course's
+feedback policy per assignment (``feedback-policy A --before-due L --after-due L``).
+
+Levels, from least to most:
+
+- ``none``: that the version was graded, nothing more;
+- ``score``: the score, the late penalty, and each part's title and points (which part is
+  wrong, never why: the sentences name the expected values);
+- ``full``: the feedback page (sentences with the expected values, the drawings).
+
+The default is :data:`autograder.settings.FEEDBACK_POLICY` (``score`` before the due date,
+``full`` after it). An assignment without a due date is always "before the due date": the key
+never shows while the work can still be handed in. A student's extension moves their due date.
+
+>>> Policy("score", "full").level(due=None, now=_t("2026-01-01T00:00Z"))
+'score'
+>>> Policy("score", "full").level(due=_t("2026-01-01T00:00Z"), now=_t("2026-01-02T00:00Z"))
+'full'
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from datetime import UTC, datetime
+
+from .course import Course, CourseError
+from .deadlines import due_of, iso, parse_time
+from .settings import FEEDBACK_POLICY
+
+LEVELS = ("none", "score", "full")
+
+
+def _t(text: str) -> datetime:
+    return parse_time(text)
+
+
+@dataclass(frozen=True)
+class Policy:
+    before_due: str
+    after_due: str
+
+    def __post_init__(self) -> None:
+        for level in (self.before_due, self.after_due):
+            if level not in LEVELS:
+                raise CourseError(f"feedback level {level!r}: use one of {', '.join(LEVELS)}")
+        if LEVELS.index(self.after_due) < LEVELS.index(self.before_due):
+            raise CourseError(f"feedback after the due date ({self.after_due}) cannot show less "
+                              f"than before it ({self.before_due})")
+
+    def level(self, due: datetime | None, now: datetime | None = None) -> str:
+        now = now or datetime.now(UTC)
+        return self.after_due if due is not None and now >= due else self.before_due
+
+    def describe(self) -> str:
+        """One line, as the pages say it.
+
+        >>> Policy("score", "full").describe()
+        'before the due date: your score and each part's points; after it: the full feedback'
+        """
+        return (f"before the due date: {_WORDS[self.before_due]}; after it: "
+                f"{_WORDS[self.after_due]}")
+
+
+_WORDS = {"none": "that your notebook was graded", "score": "your score and each part's points",
+          "full": "the full feedback"}
+
+
+def policy(course: Course, assignment: str) -> Policy:
+    rows = course.store.query("SELECT before_due, after_due FROM policies WHERE assignment = ?",
+                              (assignment,))
+    if rows:
+        return Policy(rows[0]["before_due"], rows[0]["after_due"])
+    return Policy(FEEDBACK_POLICY["before_due"], FEEDBACK_POLICY["after_due"])
+
+
+def set_policy(course: Course, assignment: str, new: Policy) -> None:
+    with course.store.transaction() as db:
+        db.execute("INSERT OR REPLACE INTO policies VALUES (?, ?, ?, ?)",
+                   (assignment, new.before_due, new.after_due, iso(datetime.now(UTC))))
+
+
+def level_for(course: Course, assignment: str, student: str,
+              now: datetime | None = None) -> str:
+    """What ``student`` may see of ``assignment``'s feedback now."""
+    return policy(course, assignment).level(due_of(course.root, assignment, student), now)
