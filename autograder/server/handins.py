@@ -1,0 +1,114 @@
+"""A hand-in through the server (its page's form and its API alike): the body read within
+its limit, the student's rate limit, the store's transaction, the answer's status code.
+
+Status codes: 413 too large, 415 not a notebook, 403 another student's notebook, 404 an
+assignment not released to them, 409 a replacement not confirmed (the page's form), 422 another
+refusal of :func:`autograder.handin.hand_in`, 429 over the rate limit (with Retry-After), 503
+while the server drains, 507 a full disk. Every refusal stores nothing and counts against the
+rate limit, as an accepted hand-in does.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from datetime import UTC, datetime
+
+from starlette.concurrency import run_in_threadpool
+from starlette.datastructures import UploadFile
+from starlette.exceptions import HTTPException
+from starlette.requests import Request
+
+from ..course import Course
+from ..handin import HandIn, Refused, hand_in
+from ..identity import Identity
+from ..settings import HANDIN_WINDOW, HANDINS_PER_WINDOW, MAX_SUBMISSION_BYTES
+from ..store import StoreFull
+from .app import Problem, Server
+from .auth import csrf_ok
+from .views import released_to
+
+
+async def read_form(request: Request) -> tuple[bytes, str, dict[str, str]]:
+    """The uploaded ``notebook`` field's bytes and file name, and the form's other fields."""
+    try:
+        form = await request.form(max_files=1, max_fields=8, max_part_size=64 * 1024)
+    except HTTPException as exc:
+        if exc.status_code == 413:
+            raise Problem(413, f"The upload is larger than {MAX_SUBMISSION_BYTES // 1024**2} "
+                          "MB: nothing was stored.") from None
+        raise Problem(400, f"The upload could not be read ({exc.detail}).") from None
+    except ValueError as exc:
+        raise Problem(400, f"The upload could not be read ({exc}).") from None
+    upload = form.get("notebook")
+    fields = {k: v for k, v in form.items() if isinstance(v, str)}
+    if not isinstance(upload, UploadFile):
+        raise Problem(400, "No notebook in the upload: choose your .ipynb file (form field "
+                      "'notebook').")
+    data = await upload.read(MAX_SUBMISSION_BYTES + 1)
+    await form.close()
+    return data, (upload.filename or "notebook.ipynb")[:120], fields
+
+
+def retry_after(course: Course, student: str) -> int | None:
+    """Seconds until ``student`` may hand in again, or None when under the limit."""
+    since = time.time() - HANDIN_WINDOW
+    rows = course.store.query("SELECT at FROM attempts WHERE student = ? AND at > ? ORDER BY "
+                              "at", (student, since))
+    if len(rows) < HANDINS_PER_WINDOW:
+        return None
+    oldest = rows[len(rows) - HANDINS_PER_WINDOW]["at"]
+    return max(1, math.ceil(oldest + HANDIN_WINDOW - time.time()))
+
+
+def _attempt(course: Course, student: str, assignment: str, outcome: str) -> None:
+    with course.store.transaction() as db:
+        db.execute("INSERT INTO attempts (student, assignment, at, outcome) VALUES (?, ?, ?, ?)",
+                    (student, assignment, time.time(), outcome[:200]))
+
+
+def _store(srv: Server, who: Identity, assignment: str, data: bytes, filename: str,
+           via: str, confirmed: bool | None) -> HandIn:
+    course = srv.course
+    wait = retry_after(course, who.student)
+    if wait is not None:
+        raise Problem(429, f"You handed in {HANDINS_PER_WINDOW} times in the last "
+                      f"{HANDIN_WINDOW // 60} minutes: try again in {wait} s.",
+                      {"Retry-After": str(wait)})
+    try:
+        if assignment not in released_to(course, who.student):
+            raise Refused(f"{assignment} is not an assignment of yours.", 404)
+        current = course.store.current(assignment, who.student)
+        if (confirmed is False and current is not None
+                and course.store.state(current) == "graded"):
+            raise Refused("You already have a graded hand-in of this assignment: tick "
+                          "\"replace my graded hand-in\" to hand in this one instead.", 409)
+        done = hand_in(course, assignment, who.student, data, datetime.now(UTC),
+                       "the server's clock when it arrived", via, filename, strict=True)
+    except Refused as exc:
+        _attempt(course, who.student, assignment, f"refused: {exc}")
+        raise Problem(exc.status, str(exc)) from None
+    except StoreFull as exc:
+        _attempt(course, who.student, assignment, "disk full")
+        raise Problem(507, f"{exc}. Try again later; your instructor has been told by the "
+                      "server's log.") from None
+    _attempt(course, who.student, assignment, "stored" if done.new else "same bytes")
+    srv.workers.wake()
+    return done
+
+
+async def receive(request: Request, srv: Server, who: Identity, assignment: str, via: str,
+                  confirmed: bool | None = None) -> tuple[HandIn, dict[str, str]]:
+    """Read and store one hand-in of ``who`` (a :class:`Problem` when refused)."""
+    if srv.draining:
+        raise Problem(503, "The server is restarting: hand in again in a minute.",
+                      {"Retry-After": "30"})
+    if who.instructor:
+        raise Problem(403, "The instructor's session cannot hand in; use a student's link.")
+    data, filename, fields = await read_form(request)
+    if not csrf_ok(request, fields.get("csrf") or request.headers.get("x-csrf-token")):
+        raise Problem(403, "This form has expired: reload your page and hand in again.")
+    if confirmed is not None:
+        confirmed = fields.get("replace") == "yes"
+    done = await run_in_threadpool(_store, srv, who, assignment, data, filename, via, confirmed)
+    return done, fields

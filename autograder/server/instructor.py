@@ -1,0 +1,212 @@
+"""The instructor's pages: per assignment who handed in, who is missing, graded, late, the
+score histogram, the queue and its grading rate, errors with their sentences; per student every
+version with its time and score; extend, regrade and export. Only the instructor's token or
+session reaches them (a student's answers 404, as for a page that does not exist)."""
+
+from __future__ import annotations
+
+import io
+import time
+from typing import Any
+
+from starlette.concurrency import run_in_threadpool
+from starlette.requests import Request
+from starlette.responses import RedirectResponse, Response
+from starlette.routing import Route
+
+from .. import deadlines, registry
+from ..course import Course, CourseError, check_student_id
+from ..identity import Identity
+from . import auth, views
+from .app import Problem, server
+from .student import NOT_FOUND, own_version, signed_in
+
+
+def instructor(request: Request) -> Identity:
+    who = signed_in(request)
+    if not who.instructor:
+        raise Problem(404, NOT_FOUND)
+    return who
+
+
+def _assignment(request: Request) -> str:
+    name = request.path_params["name"]
+    if name not in registry.names():
+        raise Problem(404, f"No assignment {name[:40]!r}.")
+    return name
+
+
+def rows(course: Course, name: str) -> list[dict[str, Any]]:
+    """One row per released student: their graded version's state, score and lateness."""
+    out = []
+    for student in course.roster(name):
+        current = course.store.current(name, student)
+        view = views.submission(course, current, "full") if current else None
+        out.append({"student": student, "view": view,
+                    "versions": len(course.store.versions(name, student)) if current else 0,
+                    "deadline": views.deadline_of(course, name, student)})
+    return out
+
+
+def summary(course: Course, name: str) -> dict[str, Any]:
+    table = rows(course, name)
+    views_ = [r["view"] for r in table if r["view"]]
+    graded = [v for v in views_ if v.state == "graded"]
+    recent = course.store.query("SELECT COUNT(*) AS n FROM results r JOIN versions v ON "
+                                "v.id = r.version_id WHERE v.assignment = ? AND "
+                                "r.graded_at > ?", (name, _iso_ago(600)))
+    return {"name": name, "title": registry.get(name).title, "rows": table,
+            "released": len(table), "handed_in": len(views_),
+            "missing": len(table) - len(views_), "graded": len(graded),
+            "late": sum(1 for v in graded if (v.late_by or 0) > 0),
+            "errors": [(r["student"], r["view"]) for r in table
+                       if r["view"] and r["view"].state == "error"],
+            "queued": sum(1 for v in views_ if v.state in ("queued", "grading")),
+            "rate": round(recent[0]["n"] / 10, 1), "max_score": registry.get(name).max_score,
+            "due": (deadlines.load(course.root)["assignments"].get(name) or {}).get("due")}
+
+
+def _iso_ago(seconds: float) -> str:
+    from datetime import UTC, datetime
+
+    return datetime.fromtimestamp(time.time() - seconds, UTC).isoformat(
+        timespec="microseconds").replace("+00:00", "Z")
+
+
+def submissions_json(course: Course, name: str) -> dict[str, Any]:
+    """``GET /api/instructor/assignments/{A}/submissions``: every version of every student."""
+    if name not in registry.names():
+        raise Problem(404, f"No assignment {name[:40]!r}.")
+    out = []
+    for v in course.store.versions(name):
+        current = course.store.current(name, v.student)
+        view = views.submission(course, v, "full").to_json()
+        out.append({**view, "student": v.student, "time_from": v.time_from,
+                    "origin": v.origin, "current": current is not None and current.id == v.id})
+    return {"assignment": name, "submissions": out}
+
+
+def overview(request: Request) -> Response:
+    instructor(request)
+    course = server(request).course
+    items = [summary(course, a) for a in registry.names()]
+    return server(request).templates.TemplateResponse(
+        request, "instructor.html", {"items": items, "queue": course.store.queue_counts(),
+                                     "workers": server(request).workers.count,
+                                     "csrf": auth.csrf_token(request)})
+
+
+def assignment_page(request: Request) -> Response:
+    instructor(request)
+    name = _assignment(request)
+    course = server(request).course
+    return server(request).templates.TemplateResponse(
+        request, "instructor_assignment.html", {"s": summary(course, name),
+                                                "csrf": auth.csrf_token(request)})
+
+
+def histogram(request: Request) -> Response:
+    """The scores of the graded versions, as a PNG."""
+    instructor(request)
+    name = _assignment(request)
+    course = server(request).course
+    scores = [r["view"].score for r in rows(course, name)
+              if r["view"] and r["view"].state == "graded"]
+    return Response(_histogram_png(scores, registry.get(name).max_score),
+                    media_type="image/png", headers={"cache-control": "no-store"})
+
+
+def _histogram_png(scores: list[float], top: float) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5, 2.4), dpi=80)
+    ax = fig.add_subplot()
+    ax.hist(scores, bins=[x / 2 for x in range(int(top * 2) + 2)], color="#2c6fbb",
+            edgecolor="white")
+    ax.set_xlabel("score")
+    ax.set_ylabel("students")
+    ax.set_xlim(0, top + 0.5)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def student_page(request: Request) -> Response:
+    instructor(request)
+    course = server(request).course
+    student = request.path_params["student"]
+    if student not in course.students():
+        raise Problem(404, f"No student {student[:64]!r} in this course.")
+    per = [(a, [views.submission(course, v, "full")
+                for v in reversed(course.store.versions(a, student))])
+           for a in views.released_to(course, student)]
+    return server(request).templates.TemplateResponse(
+        request, "instructor_student.html", {"student": student, "per": per,
+                                             "csrf": auth.csrf_token(request)})
+
+
+async def _form(request: Request) -> dict[str, str]:
+    form = await request.form(max_files=0, max_fields=8)
+    if not auth.csrf_ok(request, form.get("csrf")):
+        raise Problem(403, "This form has expired: reload the page and try again.")
+    return {k: v for k, v in form.items() if isinstance(v, str)}
+
+
+async def extend(request: Request) -> Response:
+    instructor(request)
+    name = _assignment(request)
+    fields = await _form(request)
+    course = server(request).course
+    try:
+        student = check_student_id(fields.get("student", ""))
+        await run_in_threadpool(deadlines.extend, course, name, student,
+                                fields.get("until", ""))
+    except CourseError as exc:
+        raise Problem(422, str(exc)) from None
+    return RedirectResponse(f"/instructor/assignments/{name}", status_code=303)
+
+
+async def regrade(request: Request) -> Response:
+    instructor(request)
+    fields = await _form(request)
+    version = own_version(request, instructor(request))
+    await run_in_threadpool(server(request).course.store.enqueue, version.id)
+    server(request).workers.wake()
+    back = fields.get("back", "")
+    return RedirectResponse(back if back.startswith("/instructor") else "/instructor",
+                            status_code=303)
+
+
+def export_csv(request: Request) -> Response:
+    instructor(request)
+    from ..export import write_csv
+
+    text = write_csv(server(request).course, None)
+    return Response(text, media_type="text/csv; charset=utf-8",
+                    headers={"content-disposition": 'attachment; filename="grades.csv"'})
+
+
+def handed_in_file(request: Request) -> Response:
+    who = instructor(request)
+    version = own_version(request, who)
+    data = server(request).course.store.read_bytes(version)
+    return Response(data, media_type="application/x-ipynb+json", headers={
+        "content-disposition": f'attachment; filename="{version.student}-{version.assignment}'
+                               f'-v{version.id}.ipynb"'})
+
+
+def routes() -> list[Route]:
+    return [
+        Route("/instructor", overview),
+        Route("/instructor/assignments/{name}", assignment_page),
+        Route("/instructor/assignments/{name}/histogram.png", histogram),
+        Route("/instructor/assignments/{name}/extend", extend, methods=["POST"]),
+        Route("/instructor/students/{student}", student_page),
+        Route("/instructor/submissions/{vid}/regrade", regrade, methods=["POST"]),
+        Route("/instructor/submissions/{vid}/notebook", handed_in_file),
+        Route("/instructor/export.csv", export_csv),
+    ]

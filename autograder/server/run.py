@@ -1,0 +1,108 @@
+"""``serve``: the course server in one process (uvicorn, the app, N grading workers), and
+``links``: each student's personal link.
+
+One ``serve`` per course directory (a lock says so). On a course without an instructor token,
+``serve`` makes one and prints the instructor's link once. SIGTERM (or Ctrl-C) drains: no new
+connection or hand-in is taken, running gradings finish for up to ``drain_seconds`` and the
+rest go back to the queue, where the next ``serve`` takes them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import fcntl
+import io
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+from ..course import Course, CourseError, write_bytes
+from ..identity import has_instructor_token, new_instructor_token, rotate_student, student_token
+
+
+@contextlib.contextmanager
+def serve_lock(course: Course) -> Iterator[None]:
+    path = course.lock_path("serve")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as fh:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise CourseError(f"another serve is running on {course.root} (one server per "
+                              "course directory)") from None
+        yield
+
+
+def serve(course: Course, *, host: str, port: int, workers: int, base_url: str | None,
+          sandbox: bool = True, drain_seconds: float = 60.0) -> int:
+    import uvicorn
+
+    from ..execution import sandbox_status
+    from .app import create_app
+
+    if sandbox:
+        works, why = sandbox_status()
+        if not works:
+            raise CourseError(f"the sandbox does not work here ({why}); refusing to run "
+                              "students' code without it. Pass --unsafe-no-sandbox only for "
+                              "trusted notebooks.")
+    base = (base_url or f"http://{host}:{port}").rstrip("/")
+    with serve_lock(course):
+        if not has_instructor_token(course.store):
+            token = new_instructor_token(course.store)
+            print(f"instructor link (shown once; `instructor-token --rotate` makes a new "
+                  f"one): {base}/login/{token}", flush=True)
+        app = create_app(course, workers=workers, sandbox=sandbox, base_url=base,
+                         drain_seconds=drain_seconds)
+        config = uvicorn.Config(app, host=host, port=port, log_level="warning",
+                                proxy_headers=True, timeout_graceful_shutdown=10,
+                                server_header=False)
+        print(f"serving {course.root} at {base} ({workers} grading workers)", flush=True)
+        uvicorn.Server(config).run()
+    return 0
+
+
+def link(base_url: str, token: str) -> str:
+    return f"{base_url.rstrip('/')}/login/{token}"
+
+
+def links_csv(course: Course, students: list[str], base_url: str) -> str:
+    """``student,email,name,url`` for a mail merge or an LMS announcement."""
+    from .. import roster
+
+    extra = roster.load(course)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["student", "email", "name", "url"])
+    for s in students:
+        fields = extra.get(s, {})
+        writer.writerow([s, fields.get("email", ""), fields.get("name", ""),
+                         link(base_url, student_token(course.store, course.seed, s))])
+    return buf.getvalue()
+
+
+def links(course: Course, assignments: list[str], every: bool, base_url: str,
+          out: Path | None, rotate: str | None) -> int:
+    from .. import registry
+    from ..course import check_student_id
+
+    if rotate:
+        student = check_student_id(rotate)
+        if student not in course.students():
+            raise CourseError(f"{student} is not in this course")
+        print(link(base_url, rotate_student(course.store, course.seed, student)))
+        return 0
+    names = registry.names() if every else assignments
+    if not names:
+        raise CourseError("name the assignments (or --all) whose students get links")
+    students = sorted({s for a in names for s in course.roster(registry.get(a).name)})
+    if not students:
+        raise CourseError(f"no student has been released {', '.join(names)}")
+    text = links_csv(course, students, base_url)
+    if out is None:
+        sys.stdout.write(text)
+    else:
+        write_bytes(Path(out), text.encode())
+        print(out)
+    return 0

@@ -1,0 +1,13 @@
+// Shows every <time datetime="..."> in the reader's own time zone (the page says UTC without
+// JavaScript). The server's own script: the pages' CSP allows nothing else.
+document.addEventListener("DOMContentLoaded", function () {
+  var fmt = new Intl.DateTimeFormat(undefined, {dateStyle: "medium", timeStyle: "short",
+                                                timeZoneName: "short"});
+  document.querySelectorAll("time[datetime]").forEach(function (el) {
+    var when = new Date(el.getAttribute("datetime"));
+    if (!isNaN(when)) {
+      el.title = el.getAttribute("datetime");
+      el.textContent = fmt.format(when);
+    }
+  });
+});

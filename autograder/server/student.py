@@ -1,0 +1,185 @@
+"""The student's pages: the link that signs them in, their page (every assignment released to
+them, its due date in their own time zone, the late policy, the state of their hand-in), the
+download of their own notebook, the hand-in form, and their feedback.
+
+A student reaches only what is theirs: another student's submission id, file or feedback
+answers 404, exactly as an id that does not exist.
+"""
+
+from __future__ import annotations
+
+from starlette.concurrency import run_in_threadpool
+from starlette.requests import Request
+from starlette.responses import FileResponse, RedirectResponse, Response
+from starlette.routing import Route
+
+from .. import registry
+from ..identity import Identity, resolve
+from . import auth, views
+from .app import MAX_BODY_BYTES, SANDBOXED_CSP, Problem, server
+from .handins import receive
+
+NOT_FOUND = "There is nothing here for you."
+
+
+def signed_in(request: Request) -> Identity:
+    who = auth.identity(request, server(request).course.store)
+    if who is None:
+        raise Problem(401, "You are not signed in: open the personal link your instructor "
+                      "sent you (or that your course's page shows).")
+    return who
+
+
+def student(request: Request) -> Identity:
+    who = signed_in(request)
+    if who.instructor:
+        raise Problem(404, NOT_FOUND)
+    return who
+
+
+def own_assignment(request: Request, who: Identity) -> str:
+    name = request.path_params["name"]
+    if name not in views.released_to(server(request).course, who.student):
+        raise Problem(404, NOT_FOUND)
+    return name
+
+
+def own_version(request: Request, who: Identity):
+    try:
+        vid = int(request.path_params["vid"])
+    except ValueError:
+        raise Problem(404, NOT_FOUND) from None
+    version = server(request).course.store.version(vid)
+    if version is None or (not who.instructor and version.student != who.student):
+        raise Problem(404, NOT_FOUND)
+    return version
+
+
+def login(request: Request) -> Response:
+    who = resolve(server(request).course.store, request.path_params["token"])
+    if who is None:
+        raise Problem(401, "This link is not valid (any more): ask your instructor for a new "
+                      "one.")
+    auth.log_in(request, who)
+    return RedirectResponse("/instructor" if who.instructor else "/", status_code=303)
+
+
+def logout(request: Request) -> Response:
+    request.session.clear()
+    return RedirectResponse("/signed-out", status_code=303)
+
+
+def signed_out(request: Request) -> Response:
+    return server(request).templates.TemplateResponse(
+        request, "problem.html", {"status": 200, "sentence": "You are signed out. Open your "
+                                  "personal link to sign in again."})
+
+
+def home(request: Request) -> Response:
+    who = signed_in(request)
+    if who.instructor:
+        return RedirectResponse("/instructor", status_code=303)
+    srv = server(request)
+    items = [views.assignment(srv.course, a, who.student)
+             for a in views.released_to(srv.course, who.student)]
+    flash = request.session.pop("flash", None)
+    return srv.templates.TemplateResponse(
+        request, "student.html", {"student": who.student, "items": items, "flash": flash,
+                                  "csrf": auth.csrf_token(request)})
+
+
+def history(request: Request) -> Response:
+    who = student(request)
+    name = own_assignment(request, who)
+    srv = server(request)
+    level = views.level_for(srv.course, name, who.student)
+    versions = [views.submission(srv.course, v, level)
+                for v in reversed(srv.course.store.versions(name, who.student))]
+    return srv.templates.TemplateResponse(
+        request, "history.html", {"student": who.student, "name": name,
+                                  "title": registry.get(name).title, "versions": versions})
+
+
+def notebook(request: Request) -> Response:
+    """The student's own release notebook (signed: the server knows it is theirs)."""
+    who = student(request)
+    name = own_assignment(request, who)
+    course = server(request).course
+    path = course.release_path(name, who.student)
+    if not path.exists():
+        course.student_template(name, who.student)  # rewritten from the stored variant
+    return FileResponse(path, media_type="application/x-ipynb+json",
+                        filename=f"{name}.ipynb")
+
+
+def release_file(request: Request) -> Response:
+    """A file the exercise releases beside the notebook (e.g. a 3D scene), sandboxed."""
+    who = student(request)
+    name = own_assignment(request, who)
+    course = server(request).course
+    folder = course.release_path(name, who.student).parent
+    wanted = request.path_params["file"]
+    files = {p.name: p for p in folder.iterdir() if p.is_file()} if folder.exists() else {}
+    if wanted not in files or wanted.endswith(".ipynb"):
+        raise Problem(404, NOT_FOUND)
+    response = FileResponse(files[wanted])
+    response.headers["content-security-policy"] = SANDBOXED_CSP
+    return response
+
+
+def feedback(request: Request) -> Response:
+    """A version's feedback page, when the policy lets its owner see it now."""
+    who = signed_in(request)
+    version = own_version(request, who)
+    course = server(request).course
+    level = "full" if who.instructor else views.level_for(course, version.assignment,
+                                                          who.student)
+    stored = course.store.result(version.id)
+    if level != "full" or stored is None or not stored.feedback:
+        raise Problem(404, "There is no feedback page to show for this hand-in (yet): see "
+                      "your page for its score.")
+    response = FileResponse(course.root / stored.feedback, media_type="text/html")
+    response.headers["content-security-policy"] = SANDBOXED_CSP
+    response.headers["cache-control"] = "no-store"
+    return response
+
+
+async def hand_in(request: Request) -> Response:
+    who = student(request)
+    name = own_assignment(request, who)
+    srv = server(request)
+    done, _ = await receive(request, srv, who, name, "web", confirmed=False)
+    version = done.version
+    if done.new:
+        text = (f"{name}: handed in at {version.submitted_at}; it is queued for grading.")
+    else:
+        text = (f"{name}: this notebook was already handed in at {version.submitted_at} "
+                f"(version {version.id}); it was not stored again.")
+    request.session["flash"] = text
+    return RedirectResponse("/", status_code=303)
+
+
+async def _csrf_then(request: Request, action) -> Response:
+    form = await request.form(max_files=0, max_fields=8)
+    if not auth.csrf_ok(request, form.get("csrf")):
+        raise Problem(403, "This form has expired: reload the page and try again.")
+    return await run_in_threadpool(action, request, dict(form))
+
+
+async def logout_post(request: Request) -> Response:
+    return await _csrf_then(request, lambda r, f: logout(r))
+
+
+def routes() -> list[Route]:
+    return [
+        Route("/", home),
+        Route("/login/{token}", login),
+        Route("/logout", logout_post, methods=["POST"]),
+        Route("/signed-out", signed_out),
+        Route("/assignments/{name}/history", history),
+        Route("/assignments/{name}/notebook", notebook),
+        Route("/assignments/{name}/files/{file}", release_file),
+        Route("/assignments/{name}/submissions", hand_in, methods=["POST"],
+              max_body_size=MAX_BODY_BYTES),
+        Route("/submissions/{vid}/feedback", feedback),
+    ]

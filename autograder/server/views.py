@@ -1,0 +1,136 @@
+"""What the pages and the API show, computed once from the store: a student's assignments
+with their due dates, policy and state, and one submission as its owner may see it.
+
+Every value a student sees passes the assignment's feedback policy (:mod:`autograder.policy`)
+here, so the HTML pages and the JSON API cannot disagree on what is shown.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+from .. import registry
+from ..course import Course
+from ..deadlines import due_of, iso, load
+from ..deadlines import policy as late_policy
+from ..policy import LEVELS, level_for, policy
+from ..store import Version
+
+
+@dataclass
+class Part:
+    title: str
+    points: float
+    max_points: float
+
+
+@dataclass
+class SubmissionView:
+    """One version as its owner (or the instructor) may see it."""
+
+    id: int
+    assignment: str
+    state: str  # queued | grading | graded | error | superseded
+    submitted_at: str
+    received_at: str
+    sha256: str
+    via: str
+    queue_position: int | None = None
+    score: float | None = None
+    max_score: float | None = None
+    late_by: float | None = None  # seconds past the student's deadline
+    penalty: float | None = None
+    error: str = ""
+    parts: list[Part] = field(default_factory=list)
+    feedback_url: str | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class AssignmentView:
+    name: str
+    title: str
+    due: str | None
+    extension_until: str | None
+    policy: str
+    level: str
+    late_policy: str
+    state: str  # not handed in | queued | grading | graded | error
+    max_score: float
+    current: SubmissionView | None = None
+    versions: int = 0
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``/api/me`` entry of one assignment."""
+        cur = self.current
+        return {"name": self.name, "title": self.title, "due": self.due,
+                "extension_until": self.extension_until, "policy": self.policy,
+                "level": self.level, "late_policy": self.late_policy, "state": self.state,
+                "score": cur.score if cur else None,
+                "max_score": self.max_score,
+                "late_by": cur.late_by if cur else None,
+                "penalty": cur.penalty if cur else None,
+                "submission": cur.to_json() if cur else None}
+
+
+def released_to(course: Course, student: str) -> list[str]:
+    """The assignments released to ``student``, in exam order."""
+    return [a for a in registry.names() if course.variant_path(a, student).exists()]
+
+
+def submission(course: Course, version: Version, level: str) -> SubmissionView:
+    """``version`` as shown at feedback ``level`` (``full`` for the instructor)."""
+    store = course.store
+    view = SubmissionView(version.id, version.assignment, store.state(version),
+                          version.submitted_at, version.received_at, version.sha256, version.via)
+    if view.state == "queued":
+        view.queue_position = store.queue_position(version.id)
+    if view.state == "error":
+        job = store.latest_job(version.id)
+        view.error = job.error if job else ""
+    stored = store.result(version.id)
+    if stored is None or LEVELS.index(level) < LEVELS.index("score"):
+        return view
+    view.score, view.max_score = stored.score, stored.max_score
+    view.late_by, view.penalty = stored.late_by, stored.penalty
+    titles = {p.grade_id: p.title for p in registry.get(version.assignment).parts}
+    view.parts = [Part(titles.get(p["grade_id"], p["grade_id"]), float(p["points"]),
+                       float(p["max_points"])) for p in stored.result.get("parts", [])]
+    if level == "full" and stored.feedback:
+        view.feedback_url = f"/submissions/{version.id}/feedback"
+    return view
+
+
+def assignment(course: Course, name: str, student: str,
+               now: datetime | None = None) -> AssignmentView:
+    now = now or datetime.now(UTC)
+    spec = registry.get(name)
+    entry = load(course.root)["assignments"].get(name) or {}
+    until = (entry.get("extensions") or {}).get(student)
+    level = level_for(course, name, student, now)
+    current = course.store.current(name, student)
+    view = AssignmentView(name, spec.title, entry.get("due"), until,
+                          policy(course, name).describe(), level,
+                          late_policy(course.root).describe(), "not handed in", spec.max_score)
+    if current is not None:
+        view.current = submission(course, current, level)
+        view.state = view.current.state
+        view.versions = len(course.store.versions(name, student))
+    return view
+
+
+def me(course: Course, student: str) -> dict[str, Any]:
+    """``GET /api/me``."""
+    now = datetime.now(UTC)
+    return {"student": student, "now": iso(now),
+            "assignments": [assignment(course, a, student, now).to_json()
+                            for a in released_to(course, student)]}
+
+
+def deadline_of(course: Course, name: str, student: str) -> str | None:
+    due = due_of(course.root, name, student)
+    return iso(due) if due else None

@@ -1,0 +1,115 @@
+"""The course server's grading workers: N threads that lease jobs from the store and grade
+them with the same engine as ``grade`` (:func:`autograder.grading.grade_one`), each version's
+feedback page written as it is recorded.
+
+A lease is renewed while its version is graded; a worker whose run raises (a grader failure,
+never the student's) gives the job back, and the store ends it in ``error`` after
+:data:`~autograder.store.MAX_ATTEMPTS`. :meth:`Workers.drain` stops taking jobs, lets running
+ones finish for a while, and gives back those that do not (queued again, no attempt lost).
+"""
+
+from __future__ import annotations
+
+import logging
+import shutil
+import threading
+import time
+
+from .. import feedback, grading
+from ..course import Course
+from ..execution import Limits
+from ..store import LEASE_SECONDS, Job, owner_name
+
+log = logging.getLogger("autograder.server")
+
+
+class Workers:
+    """``count`` grading threads on ``course``'s job queue."""
+
+    def __init__(self, course: Course, count: int, *, sandbox: bool = True,
+                 limits: Limits | None = None, poll: float = 1.0) -> None:
+        self.course = course
+        self.count = max(0, int(count))
+        self.sandbox = sandbox
+        self.limits = limits
+        self.poll = poll
+        self.owner = owner_name()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._running: dict[int, Job] = {}
+        self._lock = threading.Lock()
+        self.graded = 0
+
+    # ------------------------------------------------------------------ life
+    def start(self) -> None:
+        self.course.store.requeue_stale()  # a kill -9 left its jobs running: take them again
+        for i in range(self.count):
+            t = threading.Thread(target=self._loop, name=f"grader-{i}", daemon=True)
+            t.start()
+            self._threads.append(t)
+        beat = threading.Thread(target=self._heartbeat, name="grader-leases", daemon=True)
+        beat.start()
+        self._threads.append(beat)
+
+    def wake(self) -> None:
+        """A hand-in arrived: a waiting worker looks at the queue now."""
+        self._wake.set()
+
+    def drain(self, timeout: float) -> int:
+        """Stop taking jobs; wait up to ``timeout`` s for running ones; give back the rest.
+        Returns how many were given back."""
+        self._stop.set()
+        self._wake.set()
+        deadline = time.monotonic() + timeout
+        for t in self._threads:
+            t.join(max(0.0, deadline - time.monotonic()))
+        with self._lock:
+            left = list(self._running.values())
+        for job in left:
+            self.course.store.release_job(job.id, self.owner)
+        return len(left)
+
+    @property
+    def busy(self) -> int:
+        with self._lock:
+            return len(self._running)
+
+    # ------------------------------------------------------------------ threads
+    def _loop(self) -> None:
+        while not self._stop.is_set():
+            job = self.course.store.claim(self.owner)
+            if job is None:
+                self._wake.wait(self.poll)
+                self._wake.clear()
+                continue
+            with self._lock:
+                self._running[job.id] = job
+            try:
+                grading.grade_one(self.course, job, self.owner, sandbox=self.sandbox,
+                                  limits=self.limits, after_record=self._feedback)
+                self.graded += 1
+            except Exception as exc:  # noqa: BLE001 - a grader failure: the job goes back
+                log.exception("grading job %s failed", job.id)
+                self.course.store.release_job(job.id, self.owner,
+                                              f"{type(exc).__name__}: {exc}"[:300])
+            finally:
+                with self._lock:
+                    self._running.pop(job.id, None)
+
+    def _heartbeat(self) -> None:
+        while not self._stop.wait(LEASE_SECONDS / 4):
+            with self._lock:
+                held = list(self._running)
+            for job_id in held:
+                self.course.store.renew(job_id, self.owner)
+
+    def _feedback(self, job: grading.Job, result) -> str:
+        """The feedback page of the version just recorded (under the gradebook lock), copied
+        beside that version: the server shows each version's own page."""
+        page = feedback.page(self.course, job.version.assignment, job.student)
+        target = self.course.version_feedback_path(job.version.assignment, job.student,
+                                                   job.version.id)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(page, target)
+        return str(target.relative_to(self.course.root))
