@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 JB     := $(VENV)/bin/jupyter-book
 
-.PHONY: setup system-packages practice book book-force lint test test-fast bench-book bench-grade clean
+.PHONY: setup system-packages practice book book-force lint test test-fast bench-book bench-grade bench-server clean
 
 setup: $(STAMP)
 
@@ -51,6 +51,9 @@ bench-book: setup
 
 bench-grade: setup
 	$(PY) -m autograder.tests.bench_grade
+
+bench-server: setup
+	$(PY) -m autograder.server.tests.bench_server
 
 clean:
 	rm -rf _build .pytest_cache .ruff_cache

@@ -13,6 +13,7 @@ import contextlib
 import csv
 import fcntl
 import io
+import signal
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -59,8 +60,24 @@ def serve(course: Course, *, host: str, port: int, workers: int, base_url: str |
                                 proxy_headers=True, timeout_graceful_shutdown=10,
                                 server_header=False)
         print(f"serving {course.root} at {base} ({workers} grading workers)", flush=True)
-        uvicorn.Server(config).run()
+        with _drained_exit():
+            uvicorn.Server(config).run()
     return 0
+
+
+@contextlib.contextmanager
+def _drained_exit() -> Iterator[None]:
+    """uvicorn re-raises the SIGTERM or SIGINT that stopped it once it has shut down (its
+    lifespan, so the drain, done): with the default handlers the process would then die of
+    that signal (status 143) instead of returning 0 after a clean drain. The handlers it
+    restores and re-raises into are these no-ops; the previous ones come back afterwards."""
+    previous = {sig: signal.signal(sig, lambda *_: None) for sig in (signal.SIGTERM,
+                                                                     signal.SIGINT)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def link(base_url: str, token: str) -> str:

@@ -18,6 +18,7 @@ from ..identity import Identity, resolve
 from . import auth, views
 from .app import MAX_BODY_BYTES, SANDBOXED_CSP, Problem, server
 from .handins import receive
+from .workers import version_page
 
 NOT_FOUND = "There is nothing here for you."
 
@@ -127,18 +128,18 @@ def release_file(request: Request) -> Response:
     return response
 
 
-def feedback(request: Request) -> Response:
+def feedback(request: Request) -> Response:  # sync: Starlette runs it in its threadpool
     """A version's feedback page, when the policy lets its owner see it now."""
     who = signed_in(request)
     version = own_version(request, who)
     course = server(request).course
     level = "full" if who.instructor else views.level_for(course, version.assignment,
                                                           who.student)
-    stored = course.store.result(version.id)
-    if level != "full" or stored is None or not stored.feedback:
+    page = version_page(course, version) if level == "full" else ""
+    if not page:
         raise Problem(404, "There is no feedback page to show for this hand-in (yet): see "
                       "your page for its score.")
-    response = FileResponse(course.root / stored.feedback, media_type="text/html")
+    response = FileResponse(course.root / page, media_type="text/html")
     response.headers["content-security-policy"] = SANDBOXED_CSP
     response.headers["cache-control"] = "no-store"
     return response

@@ -100,9 +100,14 @@ def submission(course: Course, version: Version, level: str) -> SubmissionView:
     titles = {p.grade_id: p.title for p in registry.get(version.assignment).parts}
     view.parts = [Part(titles.get(p["grade_id"], p["grade_id"]), float(p["points"]),
                        float(p["max_points"])) for p in stored.result.get("parts", [])]
-    if level == "full" and stored.feedback:
-        view.feedback_url = f"/submissions/{version.id}/feedback"
+    if level == "full" and (stored.feedback or (stored.recorded and _latest(course, version))):
+        view.feedback_url = f"/submissions/{version.id}/feedback"  # made when first opened
     return view
+
+
+def _latest(course: Course, version: Version) -> bool:
+    current = course.store.current(version.assignment, version.student)
+    return current is not None and current.id == version.id
 
 
 def assignment(course: Course, name: str, student: str,

@@ -18,7 +18,8 @@ import time
 from .. import feedback, grading
 from ..course import Course
 from ..execution import Limits
-from ..store import LEASE_SECONDS, Job, owner_name
+from ..policy import level_for
+from ..store import LEASE_SECONDS, Job, file_lock, owner_name
 
 log = logging.getLogger("autograder.server")
 
@@ -39,11 +40,18 @@ class Workers:
         self._threads: list[threading.Thread] = []
         self._running: dict[int, Job] = {}
         self._lock = threading.Lock()
+        self._gradebook = None
         self.graded = 0
 
     # ------------------------------------------------------------------ life
     def start(self) -> None:
+        from ..nbgrader_ext import batch_gradebook
+
         self.course.store.requeue_stale()  # a kill -9 left its jobs running: take them again
+        # One nbgrader Gradebook for the server's life, as a grade batch holds one: recording
+        # is one version at a time (the gradebook lock), so its session is never shared at once.
+        self._gradebook = batch_gradebook(self.course.db_url)
+        self._gradebook.__enter__()
         for i in range(self.count):
             t = threading.Thread(target=self._loop, name=f"grader-{i}", daemon=True)
             t.start()
@@ -68,6 +76,9 @@ class Workers:
             left = list(self._running.values())
         for job in left:
             self.course.store.release_job(job.id, self.owner)
+        if self._gradebook is not None and not left:  # a thread still recording keeps it
+            self._gradebook.__exit__(None, None, None)
+            self._gradebook = None
         return len(left)
 
     @property
@@ -105,11 +116,42 @@ class Workers:
                 self.course.store.renew(job_id, self.owner)
 
     def _feedback(self, job: grading.Job, result) -> str:
-        """The feedback page of the version just recorded (under the gradebook lock), copied
-        beside that version: the server shows each version's own page."""
-        page = feedback.page(self.course, job.version.assignment, job.student)
-        target = self.course.version_feedback_path(job.version.assignment, job.student,
-                                                   job.version.id)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(page, target)
-        return str(target.relative_to(self.course.root))
+        """The feedback page of the version just recorded (under the gradebook lock), when
+        its student may read it now; otherwise it is made when first asked for
+        (:func:`version_page`), and never for a student who may not see it."""
+        version = job.version
+        if level_for(self.course, version.assignment, version.student) != "full":
+            return ""
+        return write_version_page(self.course, version)
+
+
+def write_version_page(course: Course, version) -> str:
+    """nbgrader's feedback page of ``version`` (its student's recorded, latest one), kept
+    beside the version; its path relative to the course. The caller holds the gradebook
+    lock."""
+    page = feedback.page(course, version.assignment, version.student)
+    target = course.version_feedback_path(version.assignment, version.student, version.id)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(page, target)
+    return str(target.relative_to(course.root))
+
+
+def version_page(course: Course, version) -> str:
+    """The feedback page of ``version``: the stored one, else made now while ``version`` is
+    still its student's latest recorded one (autograded/ holds that one only); "" when there
+    is none to make."""
+    stored = course.store.result(version.id)
+    if stored is None or not stored.recorded:
+        return ""
+    if stored.feedback:
+        return stored.feedback
+    with file_lock(course.lock_path("gradebook")):
+        current = course.store.current(version.assignment, version.student)
+        stored = course.store.result(version.id)
+        if stored.feedback:
+            return stored.feedback
+        if current is None or current.id != version.id:
+            return ""
+        path = write_version_page(course, version)
+    course.store.set_feedback(stored.job_id, path)
+    return path

@@ -1,8 +1,8 @@
 // Shows every <time datetime="..."> in the reader's own time zone (the page says UTC without
 // JavaScript). The server's own script: the pages' CSP allows nothing else.
 document.addEventListener("DOMContentLoaded", function () {
-  var fmt = new Intl.DateTimeFormat(undefined, {dateStyle: "medium", timeStyle: "short",
-                                                timeZoneName: "short"});
+  // dateStyle/timeStyle cannot be combined with timeZoneName; "long" time includes the zone.
+  var fmt = new Intl.DateTimeFormat(undefined, {dateStyle: "medium", timeStyle: "long"});
   document.querySelectorAll("time[datetime]").forEach(function (el) {
     var when = new Date(el.getAttribute("datetime"));
     if (!isNaN(when)) {
