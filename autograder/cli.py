@@ -58,6 +58,10 @@ def _server_commands(sub) -> None:
     s.add_argument("--rotate", action="store_true", required=True)
     s.add_argument("--base-url", default="http://127.0.0.1:8000", metavar="URL")
 
+    s = sub.add_parser("backup", help="a consistent copy of the course directory (while serve "
+                       "runs too)")
+    s.add_argument("dest", type=Path, metavar="DEST.tar.gz")
+
     s = sub.add_parser("feedback-policy", help="what students see of their feedback before "
                        "and after the due date (levels: none, score, full)")
     s.add_argument("assignments", nargs="+")
@@ -387,6 +391,13 @@ def _feedback_policy(course, args: argparse.Namespace) -> int:
     return 0
 
 
+def _backup(course, args: argparse.Namespace) -> int:
+    from .backup import backup
+
+    print(backup(course, args.dest))
+    return 0
+
+
 def _term(course, args: argparse.Namespace) -> int:
     _deadlines(course, args)
     return 0
@@ -398,7 +409,8 @@ _IN_COURSE = {"variant": _variant, "release": _release, "collect": _collect,
               "deadline": _term, "extend": _term, "late-policy": _term, "grade": _grade,
               "feedback": _feedback, "export": _export, "similarity": _similarity,
               "stress": _stress, "serve": _serve, "links": _links,
-              "instructor-token": _instructor_token, "feedback-policy": _feedback_policy}
+              "instructor-token": _instructor_token, "feedback-policy": _feedback_policy,
+              "backup": _backup}
 
 
 def run(args: argparse.Namespace) -> int:
