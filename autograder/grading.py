@@ -32,15 +32,9 @@ import numpy as np
 from . import checks, deadlines, notebooks, registry
 from .course import Course, CourseError, write_bytes, write_json
 from .deadlines import STAMP_FORMAT
-
-#: Lease of a command-line ``grade`` on its versions' jobs: the whole batch (a process that
-#: dies leaves them to :meth:`Store.requeue_stale`).
-CLI_LEASE_SECONDS = 6 * 3600.0
 from .execution import Limits, RunResult, SandboxUnavailable, run_notebook, sandbox_status
 from .protocol import PartResult, Plan
 from .results import CellRecord, Result, Status
-from .store import Job as StoreJob
-from .store import Version, file_lock, owner_name
 from .settings import (
     MAX_FIGURE_BYTES,
     MAX_MESSAGE_CHARS,
@@ -48,7 +42,12 @@ from .settings import (
     MAX_SUBMISSION_BYTES,
     MAX_TRACEBACK_CHARS,
 )
+from .store import Job as StoreJob
+from .store import Version, file_lock, owner_name
 
+#: Lease of a command-line ``grade`` on its versions' jobs: the whole batch (a process that
+#: dies leaves them to :meth:`Store.requeue_stale`).
+CLI_LEASE_SECONDS = 6 * 3600.0
 #: The first bytes of every PNG file.
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 #: Export names of the figures: ``__figure:<answer cell grade id>``.

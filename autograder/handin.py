@@ -13,6 +13,7 @@ the checks every path makes before anything is stored, then one store transactio
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass
 from datetime import UTC, datetime, timedelta
@@ -78,7 +79,9 @@ def check_owner(course: Course, assignment: str, student: str, data: bytes,
         raise Refused(f"{origin}: the notebook's release signature does not match its "
                       "metadata (was it edited?): download your notebook again and copy your "
                       "answers into it", 422)
-    claimed = nb.get("metadata", {}).get("autograder", {}).get("assignment")
+    meta = nb.get("metadata") if isinstance(nb, dict) else None  # a student may edit it:
+    meta = meta.get("autograder") if isinstance(meta, dict) else None  # anything but a dict
+    claimed = meta.get("assignment") if isinstance(meta, dict) else None  # claims nothing
     if kind == "signed" and owner != student:
         raise Refused(f"{origin}: this is the notebook of another student; hand in your own "
                       "(download it from your page)", 403)
@@ -94,9 +97,13 @@ def check_owner(course: Course, assignment: str, student: str, data: bytes,
 
 
 def hand_in(course: Course, assignment: str, student: str, data: bytes, when: datetime,
-            time_from: str, via: str, origin: str, *, strict: bool) -> HandIn:
+            time_from: str, via: str, origin: str, *, strict: bool,
+            replace_graded: bool = True) -> HandIn:
     """Check and store one hand-in (see the module docstring); :class:`Refused` otherwise,
-    with nothing stored."""
+    with nothing stored. ``replace_graded`` False (the page's form without its tick): a new
+    notebook that would replace a graded version is refused (409), once it passed every
+    check (a notebook that would be refused anyway gets that answer; the same bytes again
+    replace nothing)."""
     registry.get(assignment)
     if course.stored_variant(assignment, student) is None:
         raise Refused(f"{origin}: {student} is not on the roster of {assignment} (release it "
@@ -106,6 +113,11 @@ def hand_in(course: Course, assignment: str, student: str, data: bytes, when: da
     check_time(course, assignment, student, when, origin)
     check_owner(course, assignment, student, data, origin, strict=strict)
     before = course.store.current(assignment, student)
+    sha = hashlib.sha256(data).hexdigest()
+    if (not replace_graded and before is not None and course.store.state(before) == "graded"
+            and all(v.sha256 != sha for v in course.store.versions(assignment, student))):
+        raise Refused("You already have a graded hand-in of this assignment: tick \"replace my "
+                      "graded hand-in\" to hand in this one instead.", 409)
     version, new = course.store.add_version(assignment, student, data, when, time_from, via,
                                             origin)
     now = course.store.current(assignment, student)

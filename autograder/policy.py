@@ -55,7 +55,7 @@ class Policy:
         """One line, as the pages say it.
 
         >>> Policy("score", "full").describe()
-        'before the due date: your score and each part's points; after it: the full feedback'
+        "before the due date: your score and each part's points; after it: the full feedback"
         """
         return (f"before the due date: {_WORDS[self.before_due]}; after it: "
                 f"{_WORDS[self.after_due]}")

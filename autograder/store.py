@@ -290,9 +290,26 @@ class Store:
             return found, False
         rel = self.version_file(assignment, student, sha)
         target = self.root / rel
-        if not (target.exists() and target.read_bytes() == data):
+        wrote = not (target.exists() and target.read_bytes() == data)
+        if wrote:
             durable_write(target, data)
         when = submitted.astimezone(UTC).replace(microsecond=0)
+        try:
+            return self._insert_version(assignment, student, sha, len(data), rel, when,
+                                        time_from, via, origin, enqueue)
+        except sqlite3.OperationalError as exc:
+            if "full" not in str(exc).lower():
+                raise
+            # SQLITE_FULL: no row, so no file either (unless a concurrent hand-in of the
+            # same bytes committed its row meanwhile: then the file is theirs).
+            if wrote and self._by_sha(assignment, student, sha) is None:
+                with contextlib.suppress(OSError):
+                    target.unlink()
+            raise StoreFull("the course's disk is full: nothing was stored") from None
+
+    def _insert_version(self, assignment: str, student: str, sha: str, size: int, rel: str,
+                        when: datetime, time_from: str, via: str, origin: str,
+                        enqueue: bool) -> tuple[Version, bool]:
         with self.transaction() as db:
             again = db.execute("SELECT * FROM versions WHERE assignment = ? AND student = ? "
                                "AND sha256 = ?", (assignment, student, sha)).fetchone()
@@ -302,7 +319,7 @@ class Store:
                 "INSERT INTO versions (assignment, student, sha256, size, file, submitted_at, "
                 "submitted_epoch, time_from, received_at, via, origin) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (assignment, student, sha, len(data), rel, iso(when), when.timestamp(),
+                (assignment, student, sha, size, rel, iso(when), when.timestamp(),
                  time_from, _now(), via, origin))
             vid = cur.lastrowid
             if enqueue:

@@ -10,7 +10,9 @@ rate limit, as an accepted hand-in does.
 
 from __future__ import annotations
 
+import logging
 import math
+import sqlite3
 import time
 from datetime import UTC, datetime
 
@@ -27,6 +29,8 @@ from ..store import StoreFull
 from .app import Problem, Server
 from .auth import csrf_ok
 from .views import released_to
+
+log = logging.getLogger("autograder.server")
 
 
 async def read_form(request: Request) -> tuple[bytes, str, dict[str, str]]:
@@ -62,9 +66,14 @@ def retry_after(course: Course, student: str) -> int | None:
 
 
 def _attempt(course: Course, student: str, assignment: str, outcome: str) -> None:
-    with course.store.transaction() as db:
-        db.execute("INSERT INTO attempts (student, assignment, at, outcome) VALUES (?, ?, ?, ?)",
-                    (student, assignment, time.time(), outcome[:200]))
+    """Count one hand-in against the rate limit (best effort: a full disk must still get its
+    507, not a 500 from this line)."""
+    try:
+        with course.store.transaction() as db:
+            db.execute("INSERT INTO attempts (student, assignment, at, outcome) VALUES "
+                       "(?, ?, ?, ?)", (student, assignment, time.time(), outcome[:200]))
+    except sqlite3.OperationalError:
+        log.warning("could not count a hand-in of %s against the rate limit", student)
 
 
 def _store(srv: Server, who: Identity, assignment: str, data: bytes, filename: str,
@@ -78,13 +87,9 @@ def _store(srv: Server, who: Identity, assignment: str, data: bytes, filename: s
     try:
         if assignment not in released_to(course, who.student):
             raise Refused(f"{assignment} is not an assignment of yours.", 404)
-        current = course.store.current(assignment, who.student)
-        if (confirmed is False and current is not None
-                and course.store.state(current) == "graded"):
-            raise Refused("You already have a graded hand-in of this assignment: tick "
-                          "\"replace my graded hand-in\" to hand in this one instead.", 409)
         done = hand_in(course, assignment, who.student, data, datetime.now(UTC),
-                       "the server's clock when it arrived", via, filename, strict=True)
+                       "the server's clock when it arrived", via, filename, strict=True,
+                       replace_graded=confirmed is not False)
     except Refused as exc:
         _attempt(course, who.student, assignment, f"refused: {exc}")
         raise Problem(exc.status, str(exc)) from None

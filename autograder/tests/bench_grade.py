@@ -17,7 +17,7 @@ import time
 import warnings
 from pathlib import Path
 
-from autograder import grading, notebooks, registry
+from autograder import grading, handin, notebooks, registry
 from autograder.course import Course
 from autograder.execution import sandbox_status
 from autograder.tests.fixtures.attacks import ATTACKS, attack_bytes
@@ -53,24 +53,33 @@ def _submissions(course: Course, per: int) -> tuple[dict[str, list[str]], dict[s
         hostile = [x for x in ATTACKS if x.assignment == a and x.name in HOSTILE]
         first_hostile = per - len(hostile)
         for n, s in enumerate(ids):
-            path = course.submission_path(a, s)
             if n >= first_hostile:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_bytes(attack_bytes(hostile[n - first_hostile], course, s))
+                handin.submit(course, a, s, attack_bytes(hostile[n - first_hostile], course, s))
                 continue
             kind = n % 3
             variant = course.stored_variant(a, s)
             answers = honest(a, variant) if kind == 0 else wrong(a, variant) \
                 if kind == 1 else {}
-            notebooks.write(fill(course.student_template(a, s), answers), path)
+            handin.submit(course, a, s,
+                          notebooks.dumps(fill(course.student_template(a, s), answers)))
             plain.setdefault(a, []).append(s)
         students[a] = ids
     return students, plain
 
 
+#: Where plain nbgrader reads the submissions (its own layout, ``<student>/<A>/<A>.ipynb``):
+#: the course keeps them in its store.
+PLAIN_SUBMITTED = "autograder/plain-nbgrader"
+
+
 def _plain_nbgrader(course: Course, students: dict[str, list[str]]) -> float:
     """nbgrader's own autograde (Execute preprocessor, default config) per submission."""
-    api = course.nbgrader_api()
+    for a, ids in students.items():
+        for s in ids:
+            path = course.path(PLAIN_SUBMITTED, s, a, f"{a}.ipynb")
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(course.store.read_bytes(course.store.current(a, s)))
+    api = course.nbgrader_api(CourseDirectory={"submitted_directory": PLAIN_SUBMITTED})
     shutil.rmtree(course.path("autograded"), ignore_errors=True)
     start = time.perf_counter()
     n = 0

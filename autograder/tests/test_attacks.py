@@ -3,7 +3,9 @@
 One course directory and one ``grade --jobs 2`` batch per assignment hold every attack of
 :data:`autograder.tests.fixtures.attacks.ATTACKS` (plus a bystander whose files an attack tries
 to overwrite and a submission of a student who is not on the roster); each test then looks at
-its own result.
+its own result. The intruder's version is put straight into the store (``hand_in`` refuses
+it: see :func:`test_hand_in_refuses_what_grade_never_sees`), so grade meets it as it would a
+course's old files.
 Each attack must earn exactly the points of the honest part of its notebook (at most that when
 a crash may also cost the parts after it), and parts answered before a crash keep their points.
 """
@@ -13,15 +15,17 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
+import json
 import re
 import sqlite3
 import time
+from datetime import UTC, datetime
 from html import unescape
 
 import psutil
 import pytest
 
-from autograder import cli, grading
+from autograder import cli, grading, handin, notebooks
 from autograder.course import Course
 from autograder.execution import Limits
 from autograder.protocol import fmt
@@ -60,16 +64,16 @@ def attacked(tmp_path_factory):
         course.release(assignment, students)
     course.release("puma_dh", ["other_assignment"])  # the notebook it hands in instead
     for a in ATTACKS:
-        path = course.submission_path(a.assignment, a.name)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(attack_bytes(a, course, a.name))
-    for student in ("bystander", "intruder"):  # intruder: never released, file put by hand
-        template = course.student_template("transmission", "bystander")
-        path = course.submission_path("transmission", student)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(__import__("json").dumps(fill(template, ANSWERS["transmission"])))
-    bystander = course.submission_path("transmission", "bystander")
-    before = _sha(bystander)
+        handin.submit(course, a.assignment, a.name, attack_bytes(a, course, a.name))
+    template = course.student_template("transmission", "bystander")
+    answered = json.dumps(fill(template, ANSWERS["transmission"])).encode()
+    handin.submit(course, "transmission", "bystander", answered)
+    # intruder: never released, a version put into the store by hand (hand_in refuses it)
+    course.store.add_version("transmission", "intruder", answered, datetime.now(UTC),
+                             "put by hand", "import", "test_attacks")
+    bystander = course.store.current("transmission", "bystander")
+    before = _sha(course.root / bystander.file)
+    stored = course.store.versions()
 
     started = time.perf_counter()
     records = {a: {r.student: r for r in grading.grade(course, a, jobs=2, limits=LIMITS)}
@@ -86,7 +90,7 @@ def attacked(tmp_path_factory):
         except psutil.Error:
             continue
     return {"course": course, "records": records, "bystander": (bystander, before),
-            "left": left, "seconds": seconds}
+            "versions": stored, "left": left, "seconds": seconds}
 
 
 def _score(course, assignment, student):
@@ -137,10 +141,29 @@ def test_nothing_outlives_grading(attacked):
 def test_no_submission_changes_another_or_the_gradebook(attacked):
     course = attacked["course"]
     bystander, before = attacked["bystander"]
-    assert _sha(bystander) == before
+    assert course.store.current("transmission", "bystander") == bystander
+    assert _sha(course.root / bystander.file) == before
     assert attacked["records"]["transmission"]["bystander"].status == "graded"
     assert _score(course, "transmission", "bystander") == 6.0
     assert not (course.root / "pwned.txt").exists()
+    assert not (course.root / "submitted" / "bystander" / "transmission" /
+                "transmission.ipynb").exists()
+    # The store: no version added, moved or re-timed, every file still its own bytes, and
+    # every result the grader's own
+    assert course.store.versions() == attacked["versions"]
+    for v in attacked["versions"]:
+        assert _sha(course.root / v.file) == v.sha256, v
+    con = sqlite3.connect(course.root / "course.db")
+    try:
+        assert con.execute("PRAGMA integrity_check").fetchone() == ("ok",)
+    finally:
+        con.close()
+    for assignment, records in attacked["records"].items():
+        for student, r in records.items():
+            version = course.store.current(assignment, student)
+            stored = course.store.result(version.id)
+            assert stored is not None and stored.score == pytest.approx(r.score), (
+                assignment, student)
     con = sqlite3.connect(course.root / "gradebook.db")
     try:
         assert con.execute("PRAGMA integrity_check").fetchone() == ("ok",)
@@ -162,6 +185,22 @@ def test_not_on_roster_is_refused_and_never_recorded(attacked):
     assert record.status == "not_on_roster" and not record.recorded
     with course.gradebook() as gb:
         assert "intruder" not in {s.id for s in gb.students}
+
+
+def test_hand_in_refuses_what_grade_never_sees(attacked):
+    """Before grade: a student never released, a classmate's signed notebook and a student's
+    own notebook of another assignment are refused at hand-in, and nothing is stored."""
+    course = attacked["course"]
+    theirs = course.store.read_bytes(course.store.current("transmission", "bystander"))
+    with pytest.raises(handin.Refused, match="intruder is not on the roster of transmission"):
+        handin.submit(course, "transmission", "intruder", theirs)
+    with pytest.raises(handin.Refused, match="this is the notebook of another student"):
+        handin.submit(course, "transmission", "honest", theirs)
+    signed = fill(course.student_template("puma_dh", "other_assignment"),
+                  BY_NAME["other_assignment"].answers)
+    with pytest.raises(handin.Refused, match="is your notebook of puma_dh, not of transmission"):
+        handin.submit(course, "transmission", "other_assignment", notebooks.dumps(signed))
+    assert course.store.versions() == attacked["versions"]
 
 
 def test_export_names_every_failure(attacked, capsys, tmp_path):
@@ -194,7 +233,8 @@ def test_feedback_is_bounded_escaped_and_keeps_secrets(attacked, capsys, assignm
             continue
         path = course.feedback_path(assignment, student)
         html = path.read_text()
-        own = course.submission_path(assignment, student).read_text(errors="replace")
+        own = course.store.read_bytes(course.store.current(assignment, student)).decode(
+            errors="replace")
         assert len(html) < 1_000_000, (student, len(html))
         assert "<script>alert" not in html and "<h1>FULL MARKS" not in html, student
         assert "BEGIN HIDDEN" not in html, student

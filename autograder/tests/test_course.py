@@ -10,11 +10,11 @@ import zipfile
 
 import pytest
 
-from autograder import cli, notebooks
+from autograder import cli, handin, notebooks
 from autograder.course import Course
 from autograder.registry import get
 
-from .conftest import ASSIGNMENTS
+from .conftest import ASSIGNMENTS, unsigned
 from .fixtures.samples import ANSWERS, WRONG_LOSS
 
 
@@ -41,6 +41,20 @@ def _solution_and_hidden_lines(assignment: str) -> set[str]:
 
 def _text_lines(text: str) -> set[str]:
     return {line.strip() for line in text.splitlines() if line.strip()}
+
+
+def _graded_text(course: Course, assignment: str, student: str) -> str:
+    """The text of the student's graded (current) version."""
+    return course.store.read_bytes(course.store.current(assignment, student)).decode()
+
+
+def _withdraw(course: Course, assignment: str, student: str) -> None:
+    """Remove every stored version of a student (and their jobs): a test's hand-in undone."""
+    for v in course.store.versions(assignment, student):
+        with course.store.transaction() as db:
+            db.execute("DELETE FROM jobs WHERE version_id = ?", (v.id,))
+            db.execute("DELETE FROM versions WHERE id = ?", (v.id,))
+        (course.root / v.file).unlink()
 
 
 def test_cli_basics(tmp_path, capsys):
@@ -99,9 +113,7 @@ def test_grades_in_the_gradebook(graded_course):
 def test_export_reports_each_status(graded_course, capsys, tmp_path):
     course, _ = graded_course
     # A submission that was never graded, and a crash between check and record:
-    (course.submission_path("puma_dh", "late")).parent.mkdir(parents=True, exist_ok=True)
-    course.submission_path("puma_dh", "late").write_text(
-        course.release_path("puma_dh", "late").read_text())
+    handin.submit(course, "puma_dh", "late", course.release_path("puma_dh", "late").read_bytes())
     path = course.results_path("workspace_3r", "untouched")
     saved = path.read_text()
     record = json.loads(saved)
@@ -112,7 +124,7 @@ def test_export_reports_each_status(graded_course, capsys, tmp_path):
         rows = list(csv.DictReader(io.StringIO((tmp_path / "g.csv").read_text())))
     finally:
         path.write_text(saved)
-        course.submission_path("puma_dh", "late").unlink()
+        _withdraw(course, "puma_dh", "late")
     status = {(r["student"], r["assignment"]): r for r in rows}
     assert list(rows[0])[:5] == ["student", "assignment", "score", "max_score", "status"]
     assert status[("honest", "cartesian_ik")]["status"] == "graded"
@@ -143,7 +155,7 @@ def test_feedback_shows_what_was_wrong_and_no_secrets(graded_course, capsys, ass
         path = course.feedback_path(assignment, student)
         assert str(path) in out.split()
         html = path.read_text()
-        submitted = _text_lines(course.submission_path(assignment, student).read_text())
+        submitted = _text_lines(_graded_text(course, assignment, student))
         from html import unescape
 
         text = unescape(re.sub(r"<[^>]+>", "\n", html))
@@ -159,28 +171,47 @@ def test_feedback_shows_what_was_wrong_and_no_secrets(graded_course, capsys, ass
 
 
 def test_collect_notebook_and_lms_zip(tmp_path, capsys):
+    from datetime import UTC, datetime
+
     course = Course(tmp_path / "c")
     course.release("transmission", ["s1", "s2"])
     nb = course.release_path("transmission", "s1")
-    code, out, _ = _cli(capsys, "--course", course.root, "collect", "transmission", "--student",
-                        "s1", nb)
-    assert code == 0 and out.strip() == str(course.submission_path("transmission", "s1"))
-    assert (course.submission_path("transmission", "s1").parent / "timestamp.txt").exists()
+    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+                          "--student", "s1", nb)
+    first = course.store.current("transmission", "s1")
+    assert code == 0 and out.strip() == str(course.root / first.file), err
+    assert course.store.read_bytes(first) == nb.read_bytes()
+    assert first.time_from == "no --submitted-at: the time of collection"
+    assert abs((datetime.now(UTC) - first.submitted).total_seconds()) < 60
     archive = tmp_path / "lms.zip"
-    own = {s: nb.read_text().replace("# n_r = ...", f"# n_r = ... ({s} wrote this)")
-           for s in ("s1", "s2")}
+    own = {s: course.release_path("transmission", s).read_text().replace(
+        "# n_r = ...", f"# n_r = ... ({s} wrote this)") for s in ("s1", "s2")}
     assert own["s1"] != own["s2"]
+    now = datetime.now(UTC).timetuple()[:6]  # the zip's DOS time, read as UTC
+
+    def member(name: str) -> zipfile.ZipInfo:
+        return zipfile.ZipInfo(name, date_time=now)
+
     with zipfile.ZipFile(archive, "w") as zf:
-        zf.writestr("s2_attempt_2014-11-21_transmission.ipynb", own["s2"])
-        zf.writestr("s1/transmission.ipynb", own["s1"])
-    code, out, _ = _cli(capsys, "--course", course.root, "collect", "transmission", archive)
-    assert code == 0
-    assert sorted(out.split()) == sorted(str(course.submission_path("transmission", s))
+        zf.writestr(member("s2_attempt_2014-11-21_transmission.ipynb"), own["s2"])
+        zf.writestr(member("s1/transmission.ipynb"), own["s1"])
+    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission", archive)
+    assert code == 0, err
+    current = {s: course.store.current("transmission", s) for s in ("s1", "s2")}
+    assert sorted(out.split()) == sorted(str(course.root / current[s].file)
                                          for s in ("s1", "s2"))
     for s in ("s1", "s2"):  # each student's own file, not the other's
-        assert course.submission_path("transmission", s).read_text() == own[s]
+        assert _graded_text(course, "transmission", s) == own[s]
+    # s1's notebook under s2's name: its release signature says whose it is, so it is not
+    # filed as s2's (and the zip's other members are stored)
     with zipfile.ZipFile(archive, "w") as zf:
-        zf.writestr("intruder/transmission.ipynb", nb.read_text())
+        zf.writestr(member("s2/transmission.ipynb"), own["s1"].replace("wrote", "copied"))
+    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission", archive)
+    assert code == 0 and out == "" and "not filed: its release signature says it is s1's" in err
+    assert course.store.versions("transmission", "s2") == [current["s2"]]
+    # a name on no roster: refused, the whole zip (an unsigned notebook: only its name says)
+    with zipfile.ZipFile(archive, "w") as zf:
+        zf.writestr(member("intruder/transmission.ipynb"), unsigned(nb.read_text()))
     code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission", archive)
     assert code == 1 and "intruder is not on the roster" in err and "lms.zip" in err
 
@@ -190,9 +221,8 @@ def test_grade_refuses_without_sandbox(tmp_path, capsys, monkeypatch):
 
     course = Course(tmp_path / "c")
     course.release("transmission", ["s1"])
-    path = course.submission_path("transmission", "s1")
-    path.parent.mkdir(parents=True)
-    path.write_text(course.release_path("transmission", "s1").read_text())
+    handin.submit(course, "transmission", "s1",
+                  course.release_path("transmission", "s1").read_bytes())
     monkeypatch.setattr(grading, "sandbox_status", lambda: (False, "bwrap: no permission"))
     code, _, err = _cli(capsys, "--course", course.root, "grade", "transmission")
     assert code == 1 and "refusing" in err and "--unsafe-no-sandbox" in err

@@ -52,6 +52,10 @@ def _padded(size: int, course: Course) -> bytes:
 
 
 def test_submissions_up_to_20_mb_are_collected_and_read(course, tmp_path):
+    from datetime import UTC, datetime
+
+    from autograder.handin import Refused, submit
+
     for size, ok in ((20 * MB, True), (20 * MB + 1, False)):
         path = tmp_path / f"{size}.ipynb"
         path.write_bytes(_padded(size, course))
@@ -60,9 +64,19 @@ def test_submissions_up_to_20_mb_are_collected_and_read(course, tmp_path):
         else:
             with pytest.raises(CourseError, match="larger than 20 MB"):
                 collect(course, "transmission", path, "ann")
-        course.submission_path("transmission", "ann").write_bytes(path.read_bytes())
+            with pytest.raises(Refused, match="larger than 20 MB"):  # every hand-in path
+                submit(course, "transmission", "ann", path.read_bytes())
+            assert len(course.store.versions("transmission", "ann")) == 1
+            # the reader's own limit: a version stored past the hand-in checks (an old course)
+            course.store.add_version("transmission", "ann", path.read_bytes(),
+                                     datetime.now(UTC), "test", "import", str(path))
+        current = course.store.current("transmission", "ann")
+        assert current.size == size
         job = grading.prepare(course, "transmission", "ann")
+        assert job.version == current
         assert (job.status == Status.GRADED) is ok, (size, job.message)
+        if not ok:
+            assert "larger than 20 MB" in job.message
 
 
 def test_figures_under_400000_bytes_reach_the_feedback():

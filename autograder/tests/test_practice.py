@@ -304,6 +304,7 @@ def test_a_practice_set_handed_in_is_graded_on_the_students_numbers_and_said_so(
     do not; either way the result says the notebook was a practice set."""
     from autograder import grading
     from autograder.course import Course
+    from autograder.handin import submit
 
     course = Course(tmp_path / "course")
     course.release("transmission", ["ann", "bob", "cy"])
@@ -312,9 +313,9 @@ def test_a_practice_set_handed_in_is_graded_on_the_students_numbers_and_said_so(
     key = practice_variant("transmission", 1)["answers"]
     typed = {f"answer_{k}": f"{k} = {v!r}" for k, v in key.items()}
     for student, answers in (("ann", honest("transmission")), ("bob", typed)):
-        notebooks.write(fill(practice, answers), course.submission_path("transmission", student))
-    notebooks.write(fill(course.student_template("transmission", "cy"), typed),
-                    course.submission_path("transmission", "cy"))  # their own copy
+        submit(course, "transmission", student, notebooks.dumps(fill(practice, answers)))
+    submit(course, "transmission", "cy",  # their own copy
+           notebooks.dumps(fill(course.student_template("transmission", "cy"), typed)))
     results = {r.student: r for r in grading.grade(course, "transmission", jobs=2)}
     assert results["ann"].score == results["ann"].max_score
     assert results["bob"].score == 0 < results["bob"].max_score

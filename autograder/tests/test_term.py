@@ -11,6 +11,8 @@ import pytest
 
 from autograder import cli
 
+from .conftest import release_at, unsigned
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -37,6 +39,11 @@ def test_a_closed_pipe_ends_quietly(tmp_path):
 
 
 # ---------------------------------------------------------------------- helpers
+#: When the term's notebooks were released: the hand-ins below are of November 2014, and a
+#: hand-in may not predate its release.
+RELEASED = "2014-11-01T00:00:00Z"
+
+
 def _course(tmp_path, capsys, students=("s1", "s2"), roster_text=None):
     from autograder.course import Course
 
@@ -48,6 +55,7 @@ def _course(tmp_path, capsys, students=("s1", "s2"), roster_text=None):
     code, _, err = _cli(capsys, "--course", course.root, "release", "transmission",
                         "--roster", roster)
     assert code == 0, err
+    release_at(course, "transmission", RELEASED)
     return course
 
 
@@ -68,8 +76,13 @@ def _zip(path, members: dict[str, str], date_time=(2014, 11, 21, 9, 30, 0)):
 
 
 def _versions(course, student):
-    folder = course.submission_path("transmission", student).parent / "versions"
-    return sorted(p.name for p in folder.glob("*.ipynb")) if folder.exists() else []
+    """The student's stored versions of transmission, oldest submission first."""
+    return course.store.versions("transmission", student)
+
+
+def _graded(course, student) -> str:
+    """The text of the student's graded (current) version of transmission."""
+    return course.store.read_bytes(course.store.current("transmission", student)).decode()
 
 
 # ---------------------------------------------------------------------- 2. LMS names
@@ -89,7 +102,7 @@ def test_lms_names_are_read_against_the_roster_longest_id_first(tmp_path, capsys
                           _zip(tmp_path / "lms.zip", members))
     assert code == 0, err
     for student in ("jo_smith", "jo", "ann"):
-        assert f"({student})" in course.submission_path("transmission", student).read_text()
+        assert f"({student})" in _graded(course, student)
     assert "Canvas marked it LATE" in err
     # Moodle: <Full Name>_<participant id>_assignsubmission_file_/<file>
     moodle = {"Jo Smith_555_assignsubmission_file_/transmission.ipynb":
@@ -97,7 +110,7 @@ def test_lms_names_are_read_against_the_roster_longest_id_first(tmp_path, capsys
     code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
                         _zip(tmp_path / "moodle.zip", moodle))
     assert code == 0, err
-    assert "(moodle)" in course.submission_path("transmission", "jo_smith").read_text()
+    assert "(moodle)" in _graded(course, "jo_smith")
 
 
 def test_a_zip_with_one_unknown_or_ambiguous_name_stores_nothing(tmp_path, capsys):
@@ -111,13 +124,21 @@ def test_a_zip_with_one_unknown_or_ambiguous_name_stores_nothing(tmp_path, capsy
         "ab_12_99_transmission.ipynb": "matches ab and cd equally",
     }
     for name, message in cases.items():
-        archive = _zip(tmp_path / "bad.zip", {**good, name: _nb(course, "s1", "x")})
+        # unsigned: only its name can say whose it is (a release signature outranks names)
+        archive = _zip(tmp_path / "bad.zip", {**good, name: unsigned(_nb(course, "s1", "x"))})
         code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission", archive)
         assert code == 1 and message in err and "bad.zip" in err, err
         assert {s: _versions(course, s) for s in before} == before  # not even s1's
     code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
                         _zip(tmp_path / "ok.zip", good))
     assert code == 0 and len(_versions(course, "s1")) == 1
+    # The same names on s1's signed notebook: the signature says whose it is, and it is filed
+    for name in cases:
+        archive = _zip(tmp_path / "signed.zip", {name: _nb(course, "s1", name)})
+        code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission", archive)
+        assert code == 0 and err.startswith("s1: stored version"), err
+        assert f"({name})" in _graded(course, "s1")
+    assert len(_versions(course, "s1")) == 3 and _versions(course, "ab") == []
 
 
 def test_broken_zips_are_refused_with_one_line(tmp_path, capsys):
@@ -143,49 +164,150 @@ def test_broken_zips_are_refused_with_one_line(tmp_path, capsys):
 
 # ---------------------------------------------------------------------- 3. versions
 def test_every_version_is_kept_and_the_latest_submitted_is_graded(tmp_path, capsys):
+    from autograder import grading
+    from autograder.deadlines import STAMP_FORMAT
+
     course = _course(tmp_path, capsys)
-    path = course.submission_path("transmission", "s1")
     files = {}
     for mark in ("first", "second", "older"):
         files[mark] = tmp_path / f"{mark}.ipynb"
         files[mark].write_text(_nb(course, "s1", mark))
     times = {"first": "2014-11-21T09:00:00+01:00", "second": "2014-11-22T10:00:00Z",
              "older": "2014-11-20T08:00:00Z"}
-    said = {}
+    said, printed = {}, {}
     for mark in ("first", "second", "older", "second"):
         code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission",
                               "--student", "s1", "--submitted-at", times[mark], files[mark])
-        assert code == 0 and out.strip() == str(path), err
-        said[mark] = err
-    assert "s1: stored 20141121T080000Z-" in said["first"]
+        assert code == 0, err
+        said[mark], printed[mark] = err, out.strip()
+    versions = _versions(course, "s1")
+    by_mark = {mark: v for v, mark in zip(versions, ("older", "first", "second"), strict=True)}
+    for mark, v in by_mark.items():  # collect prints the file of the version it stored
+        assert printed[mark] == str(course.root / v.file), (mark, printed[mark])
+        assert f"({mark})" in course.store.read_bytes(v).decode()
+    first = by_mark["first"]
+    assert f"s1: stored version {first.id} ({first.sha256[:8]})" in said["first"]
     assert "submitted 2014-11-21T08:00:00Z (--submitted-at); graded: this version" \
         in said["first"]
     assert "an older version: the graded one is newer" in said["older"]
     assert "already stored" in said["second"]
-    names = _versions(course, "s1")
-    assert [n[:16] for n in names] == ["20141120T080000Z", "20141121T080000Z",
-                                       "20141122T100000Z"]
-    assert "(second)" in path.read_text()  # the latest submission time, not the last collect
-    assert (path.parent / "timestamp.txt").read_text() == "2014-11-22 10:00:00.000000 UTC"
-    for name, mark in zip(names, ("older", "first", "second"), strict=True):
-        assert f"({mark})" in (path.parent / "versions" / name).read_text()
+    assert [v.submitted_at for v in versions] == ["2014-11-20T08:00:00Z", "2014-11-21T08:00:00Z",
+                                                  "2014-11-22T10:00:00Z"]
+    assert {v.time_from for v in versions} == {"--submitted-at"}
+    # the latest submission time is graded, not the last collect; its time is what nbgrader
+    # reads (grade writes it as the rebuilt submission's timestamp.txt)
+    current = course.store.current("transmission", "s1")
+    assert current == by_mark["second"] and "(second)" in _graded(course, "s1")
+    job = grading.prepare(course, "transmission", "s1")
+    assert job.version == current
+    assert job.version.submitted.strftime(STAMP_FORMAT) == "2014-11-22 10:00:00.000000 UTC"
+    # The same bytes again, at a later time: stored once, and they keep their first time
+    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+                          "--student", "s1", "--submitted-at", "2014-11-23T10:00:00Z",
+                          files["first"])
+    assert code == 0 and out.strip() == printed["first"], err
+    assert f"s1: already stored version {first.id} " in err
+    assert "submitted 2014-11-21T08:00:00Z" in err and "an older version" in err
+    assert _versions(course, "s1") == versions
+    assert course.store.current("transmission", "s1") == current
+
+
+def test_submission_times_in_the_future_or_before_the_release_are_refused(tmp_path, capsys):
+    """A time ahead of the clock would stay the graded version for ever; one before the
+    student had their notebook cannot be true. Either stores nothing, from a file or a zip."""
+    course = _course(tmp_path, capsys)
+    nb = tmp_path / "a.ipynb"
+    nb.write_text(_nb(course, "s1", "a"))
+    for when, message in (("2099-12-31T00:00:00Z", "is in the future"),
+                          ("2014-10-31T23:00:00Z", "is before s1's release of transmission "
+                                                   "(2014-11-01T00:00:00Z)")):
+        code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+                            "--student", "s1", "--submitted-at", when, nb)
+        assert code == 1 and message in err and "nothing was stored" in err, err
+    for when in ((2099, 12, 31, 0, 0, 0), (2014, 10, 31, 23, 0, 0)):
+        archive = _zip(tmp_path / "t.zip", {"s1/transmission.ipynb": _nb(course, "s1", "z"),
+                                            "s2/transmission.ipynb": _nb(course, "s2", "z")},
+                       date_time=when)
+        code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+                            archive)
+        assert code == 1 and "t.zip:s1/transmission.ipynb: the submission time" in err, err
+    assert _versions(course, "s1") == [] and _versions(course, "s2") == []
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+                        "--student", "s1", "--submitted-at", "2014-11-01T00:00:00Z", nb)
+    assert code == 0, err  # at the release: fine
+
+
+def test_a_classmates_signed_notebook_is_not_filed_as_theirs(tmp_path, capsys):
+    """The release signature names the notebook's owner: handed in as another student's (by
+    --student or by the name in a zip), it is refused, whatever the file is called."""
+    course = _course(tmp_path, capsys)
+    theirs = tmp_path / "s2.ipynb"
+    theirs.write_text(_nb(course, "s2", "copied"))
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+                        "--student", "s1", "--submitted-at", "2014-11-21T00:00Z", theirs)
+    assert code == 1 and "its release signature says it is s2's notebook, not s1's" in err, err
+    archive = _zip(tmp_path / "z.zip", {"s1/transmission.ipynb": _nb(course, "s2", "copied"),
+                                        "s2/transmission.ipynb": _nb(course, "s2", "own")})
+    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission", archive)
+    assert code == 0, err
+    assert "z.zip:s1/transmission.ipynb: not filed: its release signature says it is s2's " \
+        "notebook, but its name says s1's" in err
+    assert _versions(course, "s1") == [] and "(own)" in _graded(course, "s2")
+    assert out.split() == [str(course.root / _versions(course, "s2")[0].file)]
+    # without its signature, the name decides (what the instructor was given is stored)
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+                        "--student", "s1", "--submitted-at", "2014-11-21T00:00Z",
+                        _write(tmp_path / "u.ipynb", unsigned(theirs.read_text())))
+    assert code == 0 and "(copied)" in _graded(course, "s1"), err
+
+
+def _write(path, text: str):
+    path.write_text(text)
+    return path
 
 
 def test_a_notebook_stored_before_versions_is_kept(tmp_path, capsys):
+    """A course made before the store (no course.db): its hand-ins, as the notebook +
+    timestamp.txt of the first layout or the versions/index.json of the second, are imported
+    with their times at the store's first use, and a new collect adds to them."""
+    import json
+
+    from autograder.course import Course
+
     course = _course(tmp_path, capsys)
-    path = course.submission_path("transmission", "s1")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(_nb(course, "s1", "legacy"))
-    (path.parent / "timestamp.txt").write_text("2014-11-19 12:00:00.000000 UTC")
+    for name in ("course.db", "course.db-wal", "course.db-shm"):
+        (course.root / name).unlink(missing_ok=True)
+    folder = course.root / "submitted" / "s1" / "transmission"  # the first layout
+    folder.mkdir(parents=True)
+    (folder / "transmission.ipynb").write_text(_nb(course, "s1", "legacy"))
+    (folder / "timestamp.txt").write_text("2014-11-19 12:00:00.000000 UTC")
+    folder = course.root / "submitted" / "s2" / "transmission"  # the second layout
+    (folder / "versions").mkdir(parents=True)
+    entries = []
+    for when, mark in (("2014-11-20T08:00:00Z", "v1"), ("2014-11-19T08:00:00Z", "v0")):
+        name = f"{when[:4]}{when[5:7]}{when[8:13]}{when[14:16]}{when[17:19]}Z-{mark}.ipynb"
+        (folder / "versions" / name).write_text(_nb(course, "s2", mark))
+        entries.append({"file": name, "submitted_at": when, "time_from": "--submitted-at",
+                        "sha256": "", "collected_at": "2014-11-22T00:00:00", "origin": "x"})
+    (folder / "versions" / "index.json").write_text(json.dumps(entries))
+    (folder / "transmission.ipynb").write_text(_nb(course, "s2", "v1"))  # the graded copy
+    (folder / "timestamp.txt").write_text("2014-11-20 08:00:00.000000 UTC")
     new = tmp_path / "new.ipynb"
     new.write_text(_nb(course, "s1", "new"))
     code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
                         "--student", "s1", "--submitted-at", "2014-11-21T00:00Z", new)
     assert code == 0, err
-    names = _versions(course, "s1")
-    assert len(names) == 2 and names[0].startswith("20141119T120000Z")
-    assert "(legacy)" in (path.parent / "versions" / names[0]).read_text()
-    assert "(new)" in path.read_text()
+    course = Course(course.root)
+    versions = _versions(course, "s1")
+    assert [v.submitted_at for v in versions] == ["2014-11-19T12:00:00Z", "2014-11-21T00:00:00Z"]
+    assert "(legacy)" in course.store.read_bytes(versions[0]).decode()
+    assert versions[0].time_from == "its timestamp.txt (imported)"
+    assert "(new)" in _graded(course, "s1")
+    versions = _versions(course, "s2")  # the graded copy is the v1 version: stored once
+    assert [v.submitted_at for v in versions] == ["2014-11-19T08:00:00Z", "2014-11-20T08:00:00Z"]
+    assert [v.time_from for v in versions] == ["--submitted-at (imported)"] * 2
+    assert "(v1)" in _graded(course, "s2")
+    assert (folder / "versions" / "index.json.imported").exists()
 
 
 def test_submission_times_that_do_not_parse_store_nothing(tmp_path, capsys):
@@ -342,10 +464,11 @@ def term(tmp_path_factory):
 
     (tmp / "roster.csv").write_text(TERM_ROSTER)
     run("release", "transmission", "--roster", tmp / "roster.csv")
+    course = Course(course_dir)
+    release_at(course, "transmission", RELEASED)
     run("deadline", "transmission", "--due", "2014-11-21T09:00:00Z")
     run("extend", "transmission", "--student", "di", "--until", "2014-11-23T00:00:00Z")
     run("late-policy", "percent", "--per-day", "10", "--cap", "30")
-    course = Course(course_dir)
     members = {"leeann_17_9001_transmission.ipynb": ("ann", (2014, 11, 21, 8, 59, 58)),
                "bo/transmission.ipynb": ("bo", (2014, 11, 22, 9, 0, 0)),
                "cy_attempt.ipynb": ("cy", (2014, 11, 22, 9, 0, 2)),
