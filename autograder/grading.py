@@ -476,31 +476,40 @@ def grade(
     return [results[s] for s in names]
 
 
-def grade_one(course: Course, lease: StoreJob, owner: str, *, sandbox: bool = True,
-              limits: Limits | None = None, after_record: AfterRecord | None = None) -> Result:
-    """Grade the version of one leased job of the store (the course server's workers): the
-    same rebuild, sandboxed run, checks and recording as :func:`grade`, for one version. A
-    grader failure raises (the caller gives the job back); the student's never does."""
+def run_leased(course: Course, lease: StoreJob, *, sandbox: bool = True,
+               limits: Limits | None = None) -> tuple[Job, RunResult | None]:
+    """The rebuild and sandboxed run of one leased job's version (the course server's
+    workers; :func:`finish_leased` checks and records it). A grader failure raises (the
+    caller gives the job back); the student's never does."""
     version = course.store.version(lease.version_id)
-    assignment = version.assignment
     if sandbox:
         works, why = sandbox_status()
         if not works:
             raise SandboxUnavailable(why)
-    course.ensure_master(assignment)
-    prepared, failed = _prepare_all(course, assignment, [(version.student, version)])
+    course.ensure_master(version.assignment)
+    prepared, failed = _prepare_all(course, version.assignment, [(version.student, version)])
     if failed:  # e.g. no longer a valid student id: stored as that error, never recorded
-        result = failed[version.student]
-        course.store.complete(lease.id, owner, result.to_json(), recorded=False,
-                              late_by=None, penalty=None)
-        return result
-    job = prepared[0]
+        job = Job(version.student, status=Status.ERROR, version=version,
+                  message=failed[version.student].message)
+    else:
+        job = prepared[0]
     job.lease = lease
     run = None
     if job.plan is not None:
         run = run_notebook(notebooks.for_execution(job.rebuilt), exports=job.exports,
                            limits=limits or Limits(), sandbox=sandbox)
-    return _finish(course, assignment, job, run, owner, after_record)
+    return job, run
+
+
+def finish_leased(course: Course, job: Job, run: RunResult | None, owner: str,
+                  after_record: AfterRecord | None = None) -> Result:
+    """Check, store and record what :func:`run_leased` ran, as :func:`grade` does."""
+    if job.rebuilt is None:  # never prepared: stored as its error only
+        result = evaluate(job, None, job.version.assignment)
+        course.store.complete(job.lease.id, owner, result.to_json(), recorded=False,
+                              late_by=None, penalty=None)
+        return result
+    return _finish(course, job.version.assignment, job, run, owner, after_record)
 
 
 def load_result(course: Course, assignment: str, student: str) -> Result | None:

@@ -1,6 +1,7 @@
-"""The course server's grading workers: N threads that lease jobs from the store and grade
-them with the same engine as ``grade`` (:func:`autograder.grading.grade_one`), each version's
-feedback page written as it is recorded.
+"""The course server's grading workers: N threads that lease jobs from the store and run them
+in the sandbox with the same engine as ``grade`` (:func:`autograder.grading.run_leased`), and
+one recorder thread that checks and records them one at a time
+(:func:`autograder.grading.finish_leased`), while the kernel slots run the next ones.
 
 A lease is renewed while its version is graded; a worker whose run raises (a grader failure,
 never the student's) gives the job back, and the store ends it in ``error`` after
@@ -11,6 +12,7 @@ ones finish for a while, and gives back those that do not (queued again, no atte
 from __future__ import annotations
 
 import logging
+import queue
 import shutil
 import threading
 import time
@@ -41,6 +43,9 @@ class Workers:
         self._running: dict[int, Job] = {}
         self._lock = threading.Lock()
         self._gradebook = None
+        self._recorder: threading.Thread | None = None
+        # What the kernel slots ran, waiting for the recorder (at most one each: backpressure).
+        self._recording: queue.Queue = queue.Queue(maxsize=max(1, self.count))
         self.graded = 0
 
     # ------------------------------------------------------------------ life
@@ -56,6 +61,9 @@ class Workers:
             t = threading.Thread(target=self._loop, name=f"grader-{i}", daemon=True)
             t.start()
             self._threads.append(t)
+        self._recorder = threading.Thread(target=self._record, name="grader-record",
+                                          daemon=True)
+        self._recorder.start()
         beat = threading.Thread(target=self._heartbeat, name="grader-leases", daemon=True)
         beat.start()
         self._threads.append(beat)
@@ -72,6 +80,9 @@ class Workers:
         deadline = time.monotonic() + timeout
         for t in self._threads:
             t.join(max(0.0, deadline - time.monotonic()))
+        if self._recorder is not None:  # after the runs: it records what they handed over
+            self._recording.put(None)
+            self._recorder.join(max(0.0, deadline - time.monotonic()))
         with self._lock:
             left = list(self._running.values())
         for job in left:
@@ -88,6 +99,8 @@ class Workers:
 
     # ------------------------------------------------------------------ threads
     def _loop(self) -> None:
+        """A kernel slot: lease a job, run it, hand it to the recorder, lease the next (as
+        ``grade`` runs kernels while its main thread records)."""
         while not self._stop.is_set():
             job = self.course.store.claim(self.owner)
             if job is None:
@@ -97,16 +110,35 @@ class Workers:
             with self._lock:
                 self._running[job.id] = job
             try:
-                grading.grade_one(self.course, job, self.owner, sandbox=self.sandbox,
-                                  limits=self.limits, after_record=self._feedback)
+                done = grading.run_leased(self.course, job, sandbox=self.sandbox,
+                                          limits=self.limits)
+            except Exception as exc:  # noqa: BLE001 - a grader failure: the job goes back
+                self._failed(job, exc)
+                continue
+            self._recording.put((job, done))  # blocks while the recorder is behind
+
+    def _record(self) -> None:
+        """The one recorder: checks, store, gradebook, one version at a time."""
+        while True:
+            item = self._recording.get()
+            if item is None:
+                return
+            job, (graded, run) = item
+            try:
+                grading.finish_leased(self.course, graded, run, self.owner,
+                                      after_record=self._feedback)
                 self.graded += 1
             except Exception as exc:  # noqa: BLE001 - a grader failure: the job goes back
-                log.exception("grading job %s failed", job.id)
-                self.course.store.release_job(job.id, self.owner,
-                                              f"{type(exc).__name__}: {exc}"[:300])
-            finally:
+                self._failed(job, exc)
+            else:
                 with self._lock:
                     self._running.pop(job.id, None)
+
+    def _failed(self, job: Job, exc: Exception) -> None:
+        log.exception("grading job %s failed", job.id)
+        self.course.store.release_job(job.id, self.owner, f"{type(exc).__name__}: {exc}"[:300])
+        with self._lock:
+            self._running.pop(job.id, None)
 
     def _heartbeat(self) -> None:
         while not self._stop.wait(LEASE_SECONDS / 4):

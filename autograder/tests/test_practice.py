@@ -307,18 +307,24 @@ def test_a_practice_set_handed_in_is_graded_on_the_students_numbers_and_said_so(
     from autograder.handin import submit
 
     course = Course(tmp_path / "course")
-    course.release("transmission", ["ann", "bob", "cy"])
+    own = practice_variant("transmission", 1)
+    # Follow-through credits J_2 = J_m n_r^2 for the student's own J_m: a typed practice J_2
+    # is right for bob's typed n_r when his J_m is the practice set's (1 draw in 46), so bob
+    # is the first id whose motor differs (the course seed is random).
+    bob = next(s for s in (f"bob{i}" for i in range(100))
+               if course.variant("transmission", s)[0]["params"]["J_m"] != own["params"]["J_m"])
+    course.release("transmission", ["ann", bob, "cy"])
     practice = notebooks.read(SITE_SETS[[p.name for p in SITE_SETS].index(
         "transmission-practice-1.ipynb")])
-    key = practice_variant("transmission", 1)["answers"]
+    key = own["answers"]
     typed = {f"answer_{k}": f"{k} = {v!r}" for k, v in key.items()}
-    for student, answers in (("ann", honest("transmission")), ("bob", typed)):
+    for student, answers in (("ann", honest("transmission")), (bob, typed)):
         submit(course, "transmission", student, notebooks.dumps(fill(practice, answers)))
     submit(course, "transmission", "cy",  # their own copy
            notebooks.dumps(fill(course.student_template("transmission", "cy"), typed)))
     results = {r.student: r for r in grading.grade(course, "transmission", jobs=2)}
     assert results["ann"].score == results["ann"].max_score
-    assert results["bob"].score == 0 < results["bob"].max_score
-    for student in ("ann", "bob"):
+    assert results[bob].score == 0 < results[bob].max_score
+    for student in ("ann", bob):
         assert "is practice set 1, not your own copy" in results[student].message
     assert "practice set" not in results["cy"].message
