@@ -11,6 +11,7 @@ ones finish for a while, and gives back those that do not (queued again, no atte
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import queue
 import shutil
@@ -81,7 +82,8 @@ class Workers:
         for t in self._threads:
             t.join(max(0.0, deadline - time.monotonic()))
         if self._recorder is not None:  # after the runs: it records what they handed over
-            self._recording.put(None)
+            with contextlib.suppress(queue.Full):  # a recorder that is stuck: give back below
+                self._recording.put(None, timeout=max(0.1, deadline - time.monotonic()))
             self._recorder.join(max(0.0, deadline - time.monotonic()))
         with self._lock:
             left = list(self._running.values())
