@@ -25,8 +25,16 @@ from .fixtures.samples import fill, load_samples
 
 REPO = Path(__file__).resolve().parents[2]
 FIXTURE = Path(__file__).parent / "fixtures" / "planar_2r"
-IGNORE = shutil.ignore_patterns(".git", ".venv", "_build", "__pycache__", "course*",
-                                ".pytest_cache", ".ruff_cache", "book")
+_CACHES = shutil.ignore_patterns(".git", ".venv", "_build", "__pycache__", ".pytest_cache",
+                                 ".ruff_cache", "book")
+
+
+def IGNORE(folder: str, names: list[str]) -> set[str]:  # noqa: N802 - copytree's ignore
+    """What the copy leaves out: caches, the book, and course directories (``course*``, but
+    never the module ``autograder/course.py``: without it the copy would import the installed
+    one, in an editable install the original checkout's)."""
+    courses = {n for n in names if n.startswith("course") and (Path(folder) / n).is_dir()}
+    return set(_CACHES(folder, names)) | courses
 
 
 def _run(repo: Path, *args: object) -> subprocess.CompletedProcess:
@@ -53,10 +61,13 @@ def repo(tmp_path_factory) -> Path:
 
 @slow
 def test_the_copy_is_the_engine_that_runs(repo):
-    out = subprocess.run([sys.executable, "-c", "import autograder; print(autograder.__file__)"],
+    code = ("import autograder, autograder.course, autograder.cli\n"
+            "for m in (autograder, autograder.course, autograder.cli): print(m.__file__)")
+    out = subprocess.run([sys.executable, "-c", code],
                          cwd=repo, env={**os.environ, "PYTHONPATH": str(repo)},
                          capture_output=True, text=True, timeout=60)
-    assert out.stdout.strip() == str(repo / "autograder" / "__init__.py")
+    assert out.stdout.split() == [str(repo / "autograder" / f) for f in
+                                  ("__init__.py", "course.py", "cli.py")], out.stderr
 
 
 @slow
