@@ -14,6 +14,7 @@ from pathlib import Path
 
 from . import registry
 from .course import CourseError
+from .protocol import Variant
 from .settings import LATE_PERCENT_CAP, LATE_PERCENT_PER_DAY, ZIP_TIMEZONE
 
 DEFAULT_COURSE = "./course"
@@ -171,14 +172,14 @@ def _bar(total: int, desc: str):
                 disable=total < 2 or not sys.stderr.isatty())
 
 
-def _print_variant(variant: dict, released: bool) -> None:
-    print(f"{variant['assignment']} for {variant['student']} (generator "
-          f"v{variant['generator_version']}, {'released' if released else 'not released yet'})")
+def _print_variant(variant: Variant, released: bool) -> None:
+    print(f"{variant.assignment} for {variant.student} (generator "
+          f"v{variant.generator_version}, {'released' if released else 'not released yet'})")
     print("parameters:")
-    for k, v in variant["params"].items():
+    for k, v in variant.params.items():
         print(f"  {k} = {json.dumps(v)}")
     print("answers:")
-    for k, v in variant["answers"].items():
+    for k, v in variant.answers.items():
         print(f"  {k} = {json.dumps(v)}")
 
 
@@ -273,7 +274,7 @@ def _practice(args: argparse.Namespace) -> int:
 def _variant(course, args: argparse.Namespace) -> int:
     variant, released = course.variant(args.assignment, args.student)
     if args.json:
-        print(json.dumps(variant, indent=1))
+        print(json.dumps(variant.to_json(), indent=1))
     else:
         _print_variant(variant, released)
     return 0

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from . import notebooks, registry
+from .protocol import Variant
 from .variants import make_variant
 
 COURSE_ID = "robotics1-2014"
@@ -242,17 +243,18 @@ class Course(Layout):
         return derived_key(self.seed, "release-signature")
 
     # ------------------------------------------------------------------ variants
-    def stored_variant(self, assignment: str, student: str) -> dict[str, Any] | None:
-        """The released variant of ``student``, or None if never released."""
+    def stored_variant(self, assignment: str, student: str) -> Variant | None:
+        """The released variant of ``student``, or None if never released (CourseError if
+        its file is not a variant)."""
         path = self.variant_path(assignment, student)
         if not path.exists():
             return None
         try:
-            return json.loads(path.read_text())
-        except ValueError as exc:
+            return Variant.from_json(json.loads(path.read_text()))
+        except ValueError as exc:  # not JSON, or a key missing or of the wrong type
             raise CourseError(f"{path}: corrupt variant file ({exc})") from None
 
-    def variant(self, assignment: str, student: str) -> tuple[dict[str, Any], bool]:
+    def variant(self, assignment: str, student: str) -> tuple[Variant, bool]:
         """``(variant, released)``: the stored one, else what a release would store now."""
         registry.get(assignment)
         stored = self.stored_variant(assignment, student)
@@ -301,14 +303,14 @@ class Course(Layout):
             self._write_student_release(assignment, self.stored_variant(assignment, student))
         return master
 
-    def _write_student_release(self, assignment: str, variant: dict[str, Any]) -> list[Path]:
+    def _write_student_release(self, assignment: str, variant: Variant) -> list[Path]:
         from .identity import sign
 
         master = notebooks.read(self.release_path(assignment))
         nb = notebooks.personalize(master, variant)
         meta = nb.metadata["autograder"]
         meta["signature"] = sign(self.signing_key, meta)  # whose notebook it is, verifiably
-        path = notebooks.write(nb, self.release_path(assignment, variant["student"]))
+        path = notebooks.write(nb, self.release_path(assignment, variant.student))
         written = [path]
         extras = registry.get(assignment).hook("release_files")
         for name, content in (extras(variant) if extras else {}).items():
@@ -332,7 +334,7 @@ class Course(Layout):
             for student in students:
                 variant, released = self.variant(assignment, check_student_id(student))
                 if not released:
-                    write_json(self.variant_path(assignment, student), variant)
+                    write_json(self.variant_path(assignment, student), variant.to_json())
                 self.store.record_release(assignment, student)
                 gb.update_or_create_student(student)
                 written += self._write_student_release(assignment, variant)

@@ -33,7 +33,7 @@ from . import checks, deadlines, notebooks, registry
 from .course import Course, CourseError, write_bytes, write_json
 from .deadlines import STAMP_FORMAT
 from .execution import Limits, RunResult, SandboxUnavailable, run_notebook, sandbox_status
-from .protocol import PartResult, Plan
+from .protocol import PartResult, Plan, Variant
 from .results import CellRecord, Result, Status
 from .settings import (
     MAX_FIGURE_BYTES,
@@ -65,7 +65,7 @@ class Job:
     """One submission on its way through the pipeline."""
 
     student: str
-    variant: dict[str, Any] | None = None
+    variant: Variant | None = None
     rebuilt: Any = None
     plan: Plan | None = None
     status: Status = Status.GRADED
@@ -80,7 +80,7 @@ class Job:
         """What the kernel exports: the plan's values and the exercise's figures."""
         if self.plan is None:
             return None
-        figures = registry.get(self.variant["assignment"]).figures
+        figures = registry.get(self.variant.assignment).figures
         return {**self.plan.exports, **{FIGURE_PREFIX + gid: _FIGURE_EXPORT.format(name=name)
                                         for gid, name in figures.items()}}
 

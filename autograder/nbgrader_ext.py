@@ -44,7 +44,7 @@ from traitlets import Type, Unicode
 
 from . import deadlines, notebooks, registry
 from .course import Layout
-from .protocol import PartResult
+from .protocol import PartResult, Variant
 from .registry import PARAMS_CELL
 from .report import report_markdown
 from .results import Result
@@ -66,14 +66,14 @@ class RecordChecks(NbGraderPreprocessor):
         if not results_file.exists() or not variant_file.exists():
             raise ValueError(f"no check results for {student}/{assignment}: run grade first")
         result = Result.from_json(json.loads(results_file.read_text()))
-        variant = json.loads(variant_file.read_text())
+        variant = Variant.from_json(json.loads(variant_file.read_text()))
         parts = {p.grade_id: p for p in result.parts}
         drawn = _drawings(assignment, variant, result, {notebooks.grade_id(c) for c in nb.cells
                                                          if c.cell_type == "code"})
         for cell in nb.cells:
             gid = notebooks.grade_id(cell)
             if gid == PARAMS_CELL:
-                cell.source = notebooks.params_source(assignment, variant["params"])
+                cell.source = notebooks.params_source(assignment, variant.params)
             if cell.cell_type != "code":
                 continue
             cell.outputs = []
@@ -103,7 +103,7 @@ def _note(text: str) -> NotebookNode:
     return new_output("display_data", data={"text/plain": text})
 
 
-def _drawings(assignment: str, variant: dict, result: Result, cells: set) -> dict[str, list]:
+def _drawings(assignment: str, variant: Variant, result: Result, cells: set) -> dict[str, list]:
     """Cell grade id -> the ``display_data`` outputs of the exercise's feedback drawings."""
     try:
         hook = registry.get(assignment).hook("feedback_drawings")

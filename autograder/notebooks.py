@@ -15,7 +15,7 @@ from nbformat import NotebookNode
 from solutions.transforms import angle_text
 
 from . import registry
-from .protocol import Param
+from .protocol import Param, Variant
 from .registry import PARAMS_CELL
 from .settings import MAX_ANSWER_CHARS
 
@@ -149,21 +149,21 @@ def is_test(cell: NotebookNode) -> bool:
 
 
 def personalize(
-    release: NotebookNode, variant: dict[str, Any], *, extras: bool = True, reveal: bool = False
+    release: NotebookNode, variant: Variant, *, extras: bool = True, reveal: bool = False
 ) -> NotebookNode:
     """A student's copy of the release notebook: their parameters in the locked cell, and what
     the exercise's ``personalize`` adds (e.g. a picture of their numbers) unless ``extras`` is
     False. ``reveal`` also prints the parameters students see only as a drawing (for the
     instructor's source notebook, whose solutions use them)."""
     nb = copy.deepcopy(release)
-    find_cell(nb, PARAMS_CELL).source = params_source(variant["assignment"], variant["params"],
+    find_cell(nb, PARAMS_CELL).source = params_source(variant.assignment, variant.params,
                                                       reveal=reveal)
     nb.metadata["autograder"] = {
-        "assignment": variant["assignment"],
-        "student": variant["student"],
-        "generator_version": variant["generator_version"],
+        "assignment": variant.assignment,
+        "student": variant.student,
+        "generator_version": variant.generator_version,
     }
-    hook = registry.get(variant["assignment"]).hook("personalize")
+    hook = registry.get(variant.assignment).hook("personalize")
     if extras and hook is not None:
         hook(nb, variant)
     return nb

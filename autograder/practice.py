@@ -37,6 +37,7 @@ import solutions
 
 from . import notebooks, registry
 from .course import Course
+from .protocol import Variant
 from .variants import PRACTICE_SEED, make_variant, variant_rng
 
 #: The private package the packed modules live under in a practice notebook's kernel.
@@ -79,16 +80,16 @@ def practice_name(k: int) -> str:
     return f"practice-{k}"
 
 
-def practice_variant(assignment: str, k: int) -> dict[str, Any]:
+def practice_variant(assignment: str, k: int) -> Variant:
     """Practice set ``k``'s variant: drawn like a graded one, from the public seed."""
     return make_variant(PRACTICE_SEED, assignment, practice_name(k))
 
 
-def practice_plan(variant: dict[str, Any]):
+def practice_plan(variant: Variant):
     """The plan of a practice variant: its probes come from the public seed too, so a set is
     the same every time it is made (and a grader given this plan judges as the notebook)."""
-    exercise = registry.get(variant["assignment"])
-    rng = variant_rng(PRACTICE_SEED, exercise.name, variant["student"] + "/probes",
+    exercise = registry.get(variant.assignment)
+    rng = variant_rng(PRACTICE_SEED, exercise.name, variant.student + "/probes",
                       exercise.version)
     return exercise.plan(variant, rng)
 
@@ -207,15 +208,16 @@ def unpacked(text: str) -> dict[str, Any]:
     return json.loads(zlib.decompress(base64.b64decode(text)))
 
 
-def payload(variant: dict[str, Any]) -> dict[str, Any]:
-    """What a practice notebook carries: modules, requirements, variant, plan, check names."""
-    exercise = registry.get(variant["assignment"])
+def payload(variant: Variant) -> dict[str, Any]:
+    """What a practice notebook carries: modules, requirements, variant (its ``to_json()``),
+    plan, check names."""
+    exercise = registry.get(variant.assignment)
     found = bundle(exercise)
     plan = practice_plan(variant)
     return {
         "modules": found.modules, "packages": sorted(found.packages),
         "requires": sorted(found.requires),
-        "variant": {k: variant[k] for k in ("assignment", "student", "params", "answers")},
+        "variant": variant.to_json(),
         "plan": {"exports": plan.exports, "private": plan.private},
         "checks": [fn.__name__ for fn in exercise.checks],
     }
@@ -271,10 +273,11 @@ def _self_check():
     _sys.meta_path[:] = [f for f in _sys.meta_path if type(f).__name__ != "_Packed"]
     _sys.meta_path.insert(0, _Packed(data))
     from {package}.autograder.checks.practice_check import SelfCheck
-    from {package}.autograder.protocol import Plan
+    from {package}.autograder.protocol import Plan, Variant
     from {package}.exercise import checks
 
-    return SelfCheck([getattr(checks, name) for name in data["checks"]], data["variant"],
+    return SelfCheck([getattr(checks, name) for name in data["checks"]],
+                     Variant.from_json(data["variant"]),
                      Plan(data["plan"]["exports"], data["plan"]["private"]))
 
 

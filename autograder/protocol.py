@@ -9,6 +9,10 @@ name, and nothing inside the folder repeats it::
         checks.py          the graded checks, one per part (see below)
         tests/samples.py   honest and wrong answers the test suite grades (optional)
 
+A student's numbers and answer key travel as a :class:`Variant` (stored as JSON in the course,
+never regenerated); every hook below that takes a ``variant`` gets one, and reads
+``variant.params``, ``variant.answers``, ``variant.student``...
+
 ``exercise.py`` defines, at module level:
 
 ``TITLE: str``
@@ -28,21 +32,22 @@ name, and nothing inside the folder repeats it::
     :class:`BadVariant` to reject a draw (the engine draws again from the same stream).
 ``key(params) -> dict``
     The answer key, computed with ``solutions``, JSON-plain.
-``plan(variant, rng) -> Plan``
+``plan(variant: Variant, rng) -> Plan``
     What the sandboxed kernel exports (Python snippets whose last line is an expression, e.g.
     the student's function called on probe inputs drawn from ``rng``) and what only the grader
     keeps (the probes' expected results).
 and ``checks.py`` holds the checks, one per graded part, each decorated with :func:`check`
 (in the order of the parts). The practice notebooks carry ``checks.py`` and what it imports
 for their self-check, so it must not import ``exercise.py`` nor a solver that gives the answers
-away: what a check needs of the key or of hidden probes comes from the variant and the plan::
+away: what a check needs of the key or of hidden probes comes from the variant and the plan
+(``answers.params``, ``answers.key``, ``answers.private``)::
 
     @check("test_n_r", points=2.0, title="a) reduction ratio n_r")
     def n_r(answers: Answers) -> Verdict: ...
 
     The part's points live on the check and nowhere else: the engine writes them into the
     notebook's test cell. A check returns the *fraction* of its points it earns.
-``exam_sheet(variant) -> str`` and ``exam_key(variant) -> str``
+``exam_sheet(variant: Variant) -> str`` and ``exam_key(variant: Variant) -> str``
     The exercise's text on the printable exam sheet and in its key (Markdown, plain-Unicode
     maths, no heading: the engine writes ``## Exercise k [points]: TITLE``).
 
@@ -51,13 +56,13 @@ Optional:
 ``FIGURES: dict[str, str]``
     Answer cell grade id -> name of a matplotlib figure in the student's namespace; the engine
     exports it as a PNG (in the sandbox) and shows it in that cell of the feedback, unscored.
-``personalize(nb, variant) -> None``
+``personalize(nb, variant: Variant) -> None``
     Edit the student's release notebook in place (e.g. attach a picture of their numbers).
-``release_files(variant) -> dict[str, str | bytes]``
+``release_files(variant: Variant) -> dict[str, str | bytes]``
     Extra files written beside the student's release notebook (e.g. a 3D scene).
-``exam_images(variant) -> dict[str, bytes]``
+``exam_images(variant: Variant) -> dict[str, bytes]``
     PNG files the exam sheet refers to by name.
-``feedback_drawings(variant, exported) -> list[tuple[str, str]]``
+``feedback_drawings(variant: Variant, exported) -> list[tuple[str, str]]``
     Drawings of the student's own answer for the feedback: (answer or test cell grade id,
     HTML fragment) pairs, built in the grader's process from the stored variant and the plain
     values the kernel exported (``Result.exported``), never from the student's kernel. The
@@ -85,6 +90,85 @@ class BadVariant(ValueError):
 
 class Unreadable(ValueError):
     """An exported value is missing or of the wrong shape (the message says what is wrong)."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One student's variant of an assignment: their numbers and the answer key for them.
+
+    The course stores it once, at release, as ``variants/<assignment>/<student>.json``
+    (:meth:`to_json`) and reads it back (:meth:`from_json`); it is never regenerated. Frozen:
+    a changed copy is ``dataclasses.replace(variant, answers=...)`` (the dicts themselves are
+    plain JSON and are not to be edited in place).
+
+    Parameters
+    ----------
+    assignment
+        The exercise's (and nbgrader assignment's) name.
+    student
+        The student id (``exam`` for the exam's own numbers, ``practice-k`` for practice
+        set k, ``source`` for the instructor's self-check of a source notebook).
+    generator_version
+        The exercise's ``VERSION`` that drew it.
+    params
+        Parameter name -> value, JSON-plain, rounded to what the notebook prints.
+    answers
+        The answer key, the exercise's ``key(params)``, JSON-plain.
+
+    Examples
+    --------
+    >>> v = Variant("gearbox", "ann", 1, {"n": 3}, {"n2": 9})
+    >>> v.params["n"], v.answers["n2"], v.student
+    (3, 9, 'ann')
+    >>> v.to_json()
+    {'assignment': 'gearbox', 'student': 'ann', 'generator_version': 1, 'params': {'n': 3},
+     'answers': {'n2': 9}}
+    >>> Variant.from_json(v.to_json()) == v
+    True
+    >>> Variant.from_json({"assignment": "gearbox", "student": "ann", "params": {}})
+    Traceback (most recent call last):
+    ...
+    ValueError: variant: the key 'generator_version' is missing
+    >>> Variant.from_json({**v.to_json(), "generator_version": "1"})
+    Traceback (most recent call last):
+    ...
+    ValueError: variant: 'generator_version' should be an integer, got a str
+    """
+
+    assignment: str
+    student: str
+    generator_version: int
+    params: dict[str, Any]
+    answers: dict[str, Any]
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON object stored for the variant: the five fields by name (copies)."""
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: Any) -> Variant:
+        """The variant of a stored JSON object; :class:`ValueError` names a missing or
+        mistyped key (other keys are ignored)."""
+        if not isinstance(data, dict):
+            raise ValueError(f"variant: should be a JSON object, got a {type(data).__name__}")
+        values = {}
+        for name, (kind, noun) in _VARIANT_FIELDS.items():
+            if name not in data:
+                raise ValueError(f"variant: the key {name!r} is missing")
+            value = data[name]
+            if not isinstance(value, kind) or isinstance(value, bool):
+                raise ValueError(f"variant: {name!r} should be {noun}, got a "
+                                 f"{type(value).__name__}")
+            values[name] = dict(value) if kind is dict else value
+        return cls(**values)
+
+
+#: The fields of a :class:`Variant` and their JSON types (checked by :meth:`Variant.from_json`).
+_VARIANT_FIELDS: dict[str, tuple[type, str]] = {
+    "assignment": (str, "a string"), "student": (str, "a string"),
+    "generator_version": (int, "an integer"), "params": (dict, "an object"),
+    "answers": (dict, "an object"),
+}
 
 
 @dataclass(frozen=True)
@@ -146,7 +230,8 @@ class PartResult:
 class Answers:
     """What a check reads: the variant, the exported values, export errors, the private plan.
 
-    >>> a = Answers({"params": {}}, {"n_r": 3}, {"J_2": "NameError: J_2"}, {})
+    >>> v = Variant("gearbox", "ann", 1, {}, {})
+    >>> a = Answers(v, {"n_r": 3}, {"J_2": "NameError: J_2"}, {})
     >>> a.number("n_r")
     3.0
     >>> try:
@@ -156,18 +241,18 @@ class Answers:
     NameError: J_2
     """
 
-    variant: dict[str, Any]
+    variant: Variant
     exported: dict[str, Any]
     errors: dict[str, str]
     private: dict[str, Any]
 
     @property
     def params(self) -> dict[str, Any]:
-        return self.variant["params"]
+        return self.variant.params
 
     @property
     def key(self) -> dict[str, Any]:
-        return self.variant["answers"]
+        return self.variant.answers
 
     def value(self, name: str) -> Any:
         """The exported value, or :class:`Unreadable` with the kernel's error for it."""
@@ -186,7 +271,7 @@ class Answers:
     def boolean(self, name: str) -> bool:
         """The exported value as True or False (:class:`Unreadable` otherwise).
 
-        >>> Answers({}, {"hole": 1}, {}, {}).boolean("hole")
+        >>> Answers(Variant("a", "s", 1, {}, {}), {"hole": 1}, {}, {}).boolean("hole")
         Traceback (most recent call last):
         ...
         autograder.protocol.Unreadable: hole should be True or False

@@ -21,7 +21,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from .protocol import Param, Part
+from .protocol import Param, Part, Variant
 
 #: Where the exercise folders live: ``exercises/<name>/exercise.py`` beside ``<name>.ipynb``.
 EXERCISES_DIR = Path(__file__).resolve().parent.parent / "exercises"
@@ -94,13 +94,13 @@ class Exercise:
     def key(self, params: dict[str, Any]) -> dict[str, Any]:
         return self.module.key(params)
 
-    def plan(self, variant: dict[str, Any], rng: Any) -> Any:
+    def plan(self, variant: Variant, rng: Any) -> Any:
         return self.module.plan(variant, rng)
 
-    def exam_sheet(self, variant: dict[str, Any]) -> str:
+    def exam_sheet(self, variant: Variant) -> str:
         return self.module.exam_sheet(variant)
 
-    def exam_key(self, variant: dict[str, Any]) -> str:
+    def exam_key(self, variant: Variant) -> str:
         return self.module.exam_key(variant)
 
 

@@ -24,6 +24,7 @@ from itertools import combinations
 from . import checks, notebooks, registry
 from .course import Course
 from .grading import load_result
+from .protocol import Variant
 from .results import Result
 from .settings import MIN_COPY_TOKENS
 
@@ -86,7 +87,8 @@ def _code(course: Course, assignment: str, student: str) -> dict[str, list[str]]
             if src.strip() != stubs.get(gid, "").strip()}
 
 
-def _numbers(student: str, result: Result, own: dict, source: str, theirs: dict) -> list[Pair]:
+def _numbers(student: str, result: Result, own: Variant, source: str,
+             theirs: Variant) -> list[Pair]:
     """Parts wrong for the student's variant but right for ``theirs``, from the same values."""
     mine = {p.grade_id: p for p in result.parts}
     try:

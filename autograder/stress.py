@@ -26,6 +26,7 @@ import numpy as np
 from . import checks, notebooks, registry
 from .checks.run import evaluate_exports
 from .course import Course
+from .protocol import Variant
 from .variants import make_variant
 
 
@@ -72,7 +73,7 @@ def run_in_process(nb, exports: dict[str, str]) -> tuple[dict, dict, list[str]]:
     return exported, export_errors, errors
 
 
-def _score(variant: dict, nb, rng) -> tuple[float, list]:
+def _score(variant: Variant, nb, rng) -> tuple[float, list]:
     plan = checks.plan(variant, rng)
     exported, errors, _ = run_in_process(notebooks.for_execution(nb), plan.exports)
     parts = checks.grade(variant, exported, errors, plan.private)
@@ -119,7 +120,7 @@ def stress(
                 got, parts = _score(variant, solved, rng)
                 if got != spec.max_score:
                     bad = "; ".join(p.message for p in parts if p.points < p.max_points)
-                    report.failures.append(f"{student} {json.dumps(variant['params'])}: "
+                    report.failures.append(f"{student} {json.dumps(variant.params)}: "
                                            f"solution scored {got:g}/{spec.max_score:g}: {bad}")
                 untouched = notebooks.personalize(master, variant, extras=False)
                 got, parts = _score(variant, untouched, rng)
@@ -165,16 +166,16 @@ def _full_path(course: Course, assignment: str, students: list[str], seed: str, 
     return failures
 
 
-def _solution_submission(source, variant: dict):
+def _solution_submission(source, variant: Variant):
     """The instructor solution as a submission. Grading runs only the answer cells on the
     student's release, whose locked cell leaves out the parameters a student sees only as a
     drawing; the solution computes with them, so they go on top of its first answer cell."""
     nb = notebooks.personalize(source, variant, reveal=True)
-    declared = registry.get(variant["assignment"]).params
+    declared = registry.get(variant.assignment).params
     hidden = {k: p for k, p in declared.items() if not p.shown}
     if hidden:
         first = next(c for c in nb.cells if notebooks.is_answer(c))
-        first.source = (notebooks.params_code(hidden, variant["params"]) + "\n\n"
+        first.source = (notebooks.params_code(hidden, variant.params) + "\n\n"
                         + first.source)
     return nb
 

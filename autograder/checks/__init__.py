@@ -23,26 +23,26 @@ from typing import Any
 import numpy as np
 
 from .. import registry
-from ..protocol import Answers, PartResult, Plan
+from ..protocol import Answers, PartResult, Plan, Variant
 from .run import run_checks
 
 
-def plan(variant: dict[str, Any], rng: np.random.Generator) -> Plan:
+def plan(variant: Variant, rng: np.random.Generator) -> Plan:
     """What the kernel must export for ``variant`` (probe inputs drawn from ``rng``)."""
-    result = registry.get(variant["assignment"]).plan(variant, rng)
+    result = registry.get(variant.assignment).plan(variant, rng)
     if not isinstance(result, Plan):
-        raise TypeError(f"{variant['assignment']}: plan() must return a Plan, got "
+        raise TypeError(f"{variant.assignment}: plan() must return a Plan, got "
                         f"{type(result).__name__}")
     return result
 
 
 def grade(
-    variant: dict[str, Any], exported: dict[str, Any], errors: dict[str, str], private: dict
+    variant: Variant, exported: dict[str, Any], errors: dict[str, str], private: dict
 ) -> list[PartResult]:
     """One :class:`PartResult` per graded part, in the exercise's order (see
     :func:`autograder.checks.run.run_checks`: clamped fractions, a raising check costs only its
     own part)."""
-    exercise = registry.get(variant["assignment"])
+    exercise = registry.get(variant.assignment)
     return run_checks(exercise.checks, Answers(variant, exported, errors, private))
 
 

@@ -7,12 +7,12 @@ expected results, fixed when the set was made). Each test cell calls
 ``self_check("test_n_r")``; a last cell calls ``self_check()`` for the whole sheet. Nothing
 here raises on a wrong answer: the verdict is printed, with the grader's sentence.
 
->>> from autograder.protocol import Plan, Verdict, check
+>>> from autograder.protocol import Plan, Variant, Verdict, check
 >>> @check("test_x", points=2.0, title="a) x")
 ... def x_is_two(answers):
 ...     ok = answers.exported.get("x") == 2
 ...     return Verdict(float(ok), "x: right." if ok else "x: wrong, expected 2.")
->>> sc = SelfCheck([x_is_two], {"params": {}, "answers": {}}, Plan({"x": "x"}))
+>>> sc = SelfCheck([x_is_two], Variant("x", "practice-1", 1, {}, {}), Plan({"x": "x"}))
 >>> sc("test_x", {"x": 3})
 Self-check, a) x: wrong, 0 of 2 points. x: wrong, expected 2.
 >>> sc(namespace={"x": 2})
@@ -26,7 +26,7 @@ import inspect
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ..protocol import PartResult, Plan
+from ..protocol import PartResult, Plan, Variant
 from .run import judge
 
 
@@ -54,12 +54,13 @@ class SelfCheck:
     checks
         The exercise's check functions, in the order of its parts.
     variant
-        ``{"params": ..., "answers": ...}``: the practice variant and its public key.
+        The practice variant, its public key included (``Variant.from_json`` of what the
+        notebook carries).
     plan
         The exports the grader would ask the kernel for, and its private data.
     """
 
-    def __init__(self, checks: Sequence[Callable], variant: dict[str, Any], plan: Plan) -> None:
+    def __init__(self, checks: Sequence[Callable], variant: Variant, plan: Plan) -> None:
         self.checks = list(checks)
         self.variant = variant
         self.plan = plan

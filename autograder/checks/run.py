@@ -5,12 +5,13 @@ This module imports nothing of the engine but the protocol, so a practice notebo
 it (see :mod:`autograder.practice`). In the grader the values come from the sandboxed kernel;
 :func:`evaluate_exports` computes them in-process instead, for a notebook's own namespace.
 
->>> from autograder.protocol import Plan, Verdict, check
+>>> from autograder.protocol import Plan, Variant, Verdict, check
 >>> @check("test_x", points=2.0, title="x")
 ... def x_is_two(answers):
 ...     return Verdict(float(answers.exported.get("x") == 2), "x")
 >>> plan = Plan({"x": "x + 1"})
->>> [(r.points, r.max_points) for r in judge([x_is_two], {"params": {}}, plan, {"x": 1})]
+>>> v = Variant("x", "ann", 1, {}, {})
+>>> [(r.points, r.max_points) for r in judge([x_is_two], v, plan, {"x": 1})]
 [(2.0, 2.0)]
 >>> evaluate_exports({"y": "y"}, {})
 ({}, {'y': "NameError: name 'y' is not defined"})
@@ -25,7 +26,7 @@ import math
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from ..protocol import Answers, PartResult, Plan, Verdict
+from ..protocol import Answers, PartResult, Plan, Variant, Verdict
 
 
 def plain(value: Any) -> Any:
@@ -90,7 +91,7 @@ def run_checks(checks: Iterable[Callable], answers: Answers) -> list[PartResult]
 
 
 def judge(
-    checks: Iterable[Callable], variant: dict[str, Any], plan: Plan, namespace: dict[str, Any]
+    checks: Iterable[Callable], variant: Variant, plan: Plan, namespace: dict[str, Any]
 ) -> list[PartResult]:
     """The checks on the values of ``namespace`` (a notebook's globals), in-process."""
     exported, errors = evaluate_exports(plan.exports, namespace)

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .. import registry
+from ..protocol import Variant
 from ..variants import answer_key
 from . import plan
 from .run import judge, plain
@@ -41,9 +42,8 @@ def check(grade_id: str, namespace: dict[str, Any]) -> str:
     """
     exercise = _exercise(grade_id, namespace)
     params = {name: plain(namespace[name]) for name in exercise.params}
-    variant = {"assignment": exercise.name, "student": "source",
-               "generator_version": exercise.version, "params": params,
-               "answers": answer_key(exercise.name, params)}
+    variant = Variant(exercise.name, "source", exercise.version, params,
+                      answer_key(exercise.name, params))
     p = plan(variant, np.random.default_rng())
     result = next(r for r in judge(exercise.checks, variant, p, namespace)
                   if r.grade_id == grade_id)

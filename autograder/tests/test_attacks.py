@@ -251,10 +251,10 @@ def test_feedback_shows_own_and_expected_values_of_visible_checks_only(attacked,
     course = attacked["course"]
     _cli(capsys, "--course", course.root, "feedback", "transmission")
     _cli(capsys, "--course", course.root, "feedback", "cartesian_ik")
-    key = course.stored_variant("transmission", "wrong")["answers"]["J_2"]
+    key = course.stored_variant("transmission", "wrong").answers["J_2"]
     text = unescape(course.feedback_path("transmission", "wrong").read_text())
-    mine = course.stored_variant("transmission", "wrong")["params"]["J_m"] * course.stored_variant(
-        "transmission", "wrong")["answers"]["n_r"]
+    mine = course.stored_variant("transmission", "wrong").params["J_m"] * course.stored_variant(
+        "transmission", "wrong").answers["n_r"]
     assert f"expected {fmt(key)}" in text and f"J_2 = {fmt(mine)}" in text
     leak = unescape(course.feedback_path("cartesian_ik", "ik_probe_leak").read_text())
     assert "ValueError" in leak

@@ -9,6 +9,7 @@ import pytest
 
 from autograder import checks, notebooks, registry
 from autograder.checks.expressions import BadExpression, evaluate
+from autograder.protocol import Variant
 from autograder.stress import run_in_process
 from autograder.variants import exam_variant, make_variant
 
@@ -48,11 +49,11 @@ def test_dh_by_meaning_not_by_string(rng):
     same = [["3*pi/2", "0", "0.0", "q1 + 0"], ["0", "A", "D", "q2 + 2*pi"],
             ["-pi/2", "E", "0", "q3"], ["-pi/2", "0", "B", "q4 - 2*pi"],
             ["pi/2", "0", "0", "q5"], ["2*pi", "0", "C", "q6"]]
-    got = _grade(v, {"dh": same, "q": v["params"]["q_shown"]}, rng=rng)
+    got = _grade(v, {"dh": same, "q": v.params["q_shown"]}, rng=rng)
     assert got["test_dh"].points == 3.0 and got["test_q"].points == 1.5
     wrong = [row[:] for row in REFERENCE_DH]
     wrong[2][1], wrong[3][2] = "-E", "A"  # two wrong rows: 1.0 point lost, exactly
-    got = _grade(v, {"dh": wrong, "q": v["params"]["q_shown"]}, rng=rng)
+    got = _grade(v, {"dh": wrong, "q": v.params["q_shown"]}, rng=rng)
     assert got["test_dh"].points == 2.0
     assert "row 3" in got["test_dh"].message and "row 4" in got["test_dh"].message
 
@@ -61,7 +62,7 @@ def test_dh_offsets_move_q_and_bad_entries_are_safe(rng):
     v = exam_variant("puma_dh")
     shifted = [row[:] for row in REFERENCE_DH]
     shifted[1][3] = "q2 - pi/2"  # the same frames, if q2 is pi/2 larger
-    q = list(v["params"]["q_shown"])
+    q = list(v.params["q_shown"])
     q[1] += math.pi / 2
     got = _grade(v, {"dh": shifted, "q": q}, rng=rng)
     assert got["test_dh"].points == 3.0 and got["test_q"].points == 1.5
@@ -83,7 +84,7 @@ def test_ik_sets_modulo_two_pi_any_order():
     assert same_set(b, a, 1e-9)
     assert not same_set(b[:1], a, 1e-9) and not same_set(b + b[:1], a, 1e-9)
     v = exam_variant("cartesian_ik")
-    sols = v["answers"]["solutions"]
+    sols = v.answers["solutions"]
     typed = [[round(x, 4) for x in s] for s in reversed(sols)]
     got = _grade(v, {"solutions": typed})
     assert got["test_solutions"].points == 4.0
@@ -111,14 +112,14 @@ def test_a_wrong_answer_loses_exactly_its_parts_points(assignment, rng):
             results = checks.grade(v, exported, errors, plan.private)
             for r in results:
                 expected = r.max_points - (lost if r.grade_id == part else 0.0)
-                assert r.points == expected, (v["params"], r)
+                assert r.points == expected, (v.params, r)
 
 
-def _puma_variants(planted: bool, count: int = 3) -> list[dict]:
+def _puma_variants(planted: bool, count: int = 3) -> list[Variant]:
     found = []
     for i in range(200):
         v = make_variant("verdict-test", "puma_dh", f"s{i}")
-        if (not v["answers"]["dh_ok"]) is planted:
+        if (not v.answers["dh_ok"]) is planted:
             found.append(v)
         if len(found) == count:
             return found
@@ -128,7 +129,7 @@ def _puma_variants(planted: bool, count: int = 3) -> list[dict]:
 @pytest.mark.parametrize("planted", [False, True], ids=["correct drawing", "planted error"])
 def test_an_honest_verdict_earns_its_points_on_both_kinds_of_drawing(planted, rng):
     for v in _puma_variants(planted):
-        error = v["answers"]["dh_error"]
+        error = v.answers["dh_error"]
         honest_verdict = {"dh_ok": not planted, "dh_error": error}
         assert _grade(v, honest_verdict, rng=rng)["test_verdict"].points == 1.5
         assert _grade(v, {"dh_ok": planted, "dh_error": None}, rng=rng)[
@@ -148,16 +149,16 @@ def test_a_planted_drawing_is_a_plausible_puma_drawing():
 
     module = registry.get("puma_dh").module
     for v in _puma_variants(True, count=8):
-        shown = [np.asarray(T) for T in v["params"]["frames_shown"]]
-        correct = module.drawing.frames_at(v["params"]["q_shown"])
+        shown = [np.asarray(T) for T in v.params["frames_shown"]]
+        correct = module.drawing.frames_at(v.params["q_shown"])
         moved = [i for i, (a, b) in enumerate(zip(shown, correct, strict=True))
                  if not np.allclose(a, b, atol=1e-8)]
-        assert moved == [v["answers"]["dh_error"][0]]
+        assert moved == [v.answers["dh_error"][0]]
         for T in shown:
             assert np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-8)
             assert np.isclose(np.linalg.det(T[:3, :3]), 1.0)
         i = moved[0]
         assert np.linalg.norm(shown[i][:3, 3] - correct[i][:3, 3]) <= max(
             dh_frames.PLANT_AMOUNTS["origin_off"], 1e-9) + 1e-9
-        axes = module.drawing.joint_axes(v["params"]["q_shown"])
+        axes = module.drawing.joint_axes(v.params["q_shown"])
         assert dh_frames.judge_drawing(correct, axes).ok

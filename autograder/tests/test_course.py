@@ -12,6 +12,7 @@ import pytest
 
 from autograder import cli, handin, notebooks
 from autograder.course import Course
+from autograder.protocol import Variant
 from autograder.registry import get
 
 from .conftest import ASSIGNMENTS, unsigned
@@ -62,8 +63,8 @@ def test_cli_basics(tmp_path, capsys):
     assert _cli(capsys, "--course", course, "assignments")[1].split() == ASSIGNMENTS
     code, out, _ = _cli(capsys, "--course", course, "variant", "cartesian_ik", "--student", "ann",
                         "--json")
-    v = json.loads(out)
-    assert code == 0 and set(v["params"]) == {"d_tcp", "p_d", "R_d"}
+    v = Variant.from_json(json.loads(out))
+    assert code == 0 and set(v.params) == {"d_tcp", "p_d", "R_d"} and v.student == "ann"
     assert (course / "nbgrader_config.py").exists() and (course / "gradebook.db").exists()
     code, out, _ = _cli(capsys, "--course", course, "variant", "transmission", "--student", "ann")
     assert "not released yet" in out and "n_r =" in out
@@ -92,7 +93,7 @@ def test_release_notebooks_hold_no_solution_and_no_hidden_test(graded_course, as
         assert "BEGIN HIDDEN" not in text and "autograder.checks" not in text
         assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")
     student_nb = notebooks.read(course.release_path(assignment, "honest"))
-    params = course.stored_variant(assignment, "honest")["params"]
+    params = course.stored_variant(assignment, "honest").params
     assert notebooks.params_source(assignment, params) == student_nb.cells[1].source
 
 

@@ -39,3 +39,22 @@ def test_no_function_is_longer_than_80_lines(root):
                 if lines > MAX_FUNCTION_LINES:
                     long.append(f"{path.relative_to(REPO)}:{node.lineno} {node.name} ({lines})")
     assert long == []
+
+
+#: Dict-style access to a variant: ``variant`` or a ``*_variant(...)`` call subscripted with a
+#: string. A variant is a ``protocol.Variant``, read by attribute (issue 16, item 9); its JSON
+#: is ``to_json()``.
+DICT_VARIANT = re.compile(r"\bvariant\[[\"']|_variant\((?:[^()]|\([^()]*\))*\)\[[\"']")
+
+
+def test_a_variant_is_read_by_attribute_never_by_string_key():
+    found = []
+    for root in ("autograder", "exercises", "book", "solutions"):
+        for path in sorted((REPO / root).rglob("*")):
+            if not path.is_file() or "__pycache__" in path.parts:
+                continue
+            text = path.read_bytes().decode("utf-8", errors="replace")
+            found += [f"{path.relative_to(REPO)}:{text.count(chr(10), 0, m.start()) + 1}: "
+                      f"{m.group(0)}" for m in DICT_VARIANT.finditer(text)]
+    assert found == [], ("read a Variant's attributes (variant.params, ...), not string "
+                         "keys:\n" + "\n".join(found))

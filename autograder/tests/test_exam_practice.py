@@ -25,8 +25,8 @@ def test_exam_sheet_and_key(tmp_path, capsys):
     key = (tmp_path / "key.md").read_text()
     exam = (tmp_path / "exam.md").read_text()
     t = make_variant("2024", "transmission", "exam")
-    assert f"{t['answers']['n_r']:.4f}" in key and f"{t['answers']['n_r']:.4f}" not in exam
-    assert f"n_bg = {t['params']['n_bg']:g}" in exam
+    assert f"{t.answers['n_r']:.4f}" in key and f"{t.answers['n_r']:.4f}" not in exam
+    assert f"n_bg = {t.params['n_bg']:g}" in exam
     for name in ("exam.html", "key.html"):
         html = (tmp_path / name).read_text()
         assert not re.search(r"(src|href)=\"https?:", html)

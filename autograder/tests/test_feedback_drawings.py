@@ -14,7 +14,7 @@ from nbformat.v4 import new_code_cell, new_notebook
 
 from autograder import feedback, grading, nbgrader_ext, notebooks, registry
 from autograder.course import Course
-from autograder.protocol import PartResult
+from autograder.protocol import PartResult, Variant
 from autograder.results import Result, Status
 from autograder.variants import exam_variant
 
@@ -43,7 +43,7 @@ def _text(html: str) -> str:
 # ---------------------------------------------------------------- transmission
 def test_transmission_marks_the_students_values():
     v = exam_variant("transmission")
-    a = v["answers"]
+    a = v.answers
     right = _hook("transmission")(v, {k: a[k] for k in ("n_r", "J_2", "ddtheta_2_max")})
     bad = _hook("transmission")(v, {"n_r": 50.0, "J_2": 1.25, "ddtheta_2_max": 3.5})
     assert [g for g, _ in right] == [g for g, _ in bad] == ["test_ddtheta_2_max"]
@@ -64,10 +64,10 @@ def test_transmission_unusable_answers_still_draw():
 
 
 # ---------------------------------------------------------------- workspace_3r
-def _grid_cells(name: str, v: dict, reachable) -> str:
+def _grid_cells(name: str, v: Variant, reachable) -> str:
     src = registry.get(name).plan(v, np.random.default_rng(1)).exports["reachable_grid"]
     *body, last = src.splitlines()
-    scope = {"l": v["params"]["l"], "reachable": reachable}
+    scope = {"l": v.params["l"], "reachable": reachable}
     exec("\n".join(body), scope)  # noqa: S102 (our own snippet, on our own function)
     return eval(last, scope)  # noqa: S307
 
@@ -109,8 +109,8 @@ def test_workspace_grid_export_is_small_and_public():
 # ---------------------------------------------------------------- cartesian_ik
 def _ik_cases():
     v = exam_variant("cartesian_ik")
-    sols = v["answers"]["solutions"]
-    p = v["params"]["p_d"]
+    sols = v.answers["solutions"]
+    p = v.params["p_d"]
     at_tcp = [[p[2], p[1], p[0], *s[3:]] for s in sols]  # the sample's wrong answer
     return v, sols, at_tcp
 
@@ -122,7 +122,7 @@ def test_cartesian_ik_poses_each_solution_and_says_how_far_it_misses():
     (_, bad), = _hook(name)(v, {"solutions": at_tcp + sols})
     assert gid == "test_solutions" and "<img" in bad and 'alt="Your solutions' in bad
     assert "solution 2: the TCP is 0.0 mm from the target and turned 0.00°" in good
-    d = 1000 * v["params"]["d_tcp"]
+    d = 1000 * v.params["d_tcp"]
     assert f"solution 1: the TCP is {d:.1f} mm from the target" in bad
     assert "solution 4: the TCP is 0.0 mm" in bad
     assert not np.array_equal(_png(good), _png(bad))
@@ -145,7 +145,7 @@ def test_cartesian_ik_scene_form_is_one_scene(monkeypatch):
 def test_puma_dh_draws_the_students_frames_and_names_the_first_wrong_row():
     name = "puma_dh"
     v = exam_variant(name)
-    rows, q = v["answers"]["dh"], v["answers"]["q"]
+    rows, q = v.answers["dh"], v.answers["q"]
     (gid, good), = _hook(name)(v, {"dh": rows, "q": q})
     assert gid == "test_dh" and good.count("<iframe") == 1
     assert "gives exactly the reference frames 0..6" in good
@@ -169,7 +169,7 @@ def _course_files(tmp_path, assignment: str, exported: dict, parts: list[PartRes
     root = tmp_path / "course"
     v = exam_variant(assignment)
     (root / "variants" / assignment).mkdir(parents=True)
-    (root / "variants" / assignment / "s.json").write_text(json.dumps(v))
+    (root / "variants" / assignment / "s.json").write_text(json.dumps(v.to_json()))
     res = Result(assignment, "s", Status.GRADED, parts=parts, exported=exported)
     (root / "autograder" / "results" / assignment).mkdir(parents=True)
     (root / "autograder" / "results" / assignment / "s.json").write_text(
@@ -267,7 +267,7 @@ def test_feedback_pages_hold_the_drawings(tmp_path):
         elif a == "puma_dh":
             assert "leave the reference first at frame 3: row 3" in bob
         elif a == "cartesian_ik":
-            d = 1000 * course.stored_variant(a, "bob")["params"]["d_tcp"]
+            d = 1000 * course.stored_variant(a, "bob").params["d_tcp"]
             assert f"solution 1: the TCP is {d:.1f} mm from the target" in bob
         else:
             assert "your n_r" in bob
@@ -290,9 +290,9 @@ def test_feedback_scene_is_drawn_from_a_file(tmp_path, chromium, name, monkeypat
     v = exam_variant(name)
     if name == "cartesian_ik":
         monkeypatch.setattr(registry.get(name).module.feedback, "SCENE", True)
-        exported = {"solutions": v["answers"]["solutions"]}
+        exported = {"solutions": v.answers["solutions"]}
     else:
-        exported = {"dh": v["answers"]["dh"], "q": v["answers"]["q"]}
+        exported = {"dh": v.answers["dh"], "q": v.answers["q"]}
     (_, fragment), = _hook(name)(v, exported)
     path = tmp_path / f"{name}.html"
     path.write_text(f"<!DOCTYPE html><html><body>{fragment}</body></html>", encoding="utf-8")

@@ -23,6 +23,7 @@ import pytest
 
 from autograder import feedback, grading
 from autograder.course import Course
+from autograder.protocol import Variant
 from autograder.results import Status
 
 from .conftest import submit
@@ -138,7 +139,7 @@ def visible_text(page, selector: str = "body") -> str:
 
 
 # ---------------------------------------------------------------- what bob did wrong
-def wrong_dh_row(variant: dict) -> int:
+def wrong_dh_row(variant: Variant) -> int:
     """The DH row (1..6) bob's WRONG table breaks, read off the samples themselves."""
     cell = WRONG["puma_dh"][0]
 
@@ -151,9 +152,9 @@ def wrong_dh_row(variant: dict) -> int:
     return rows[0]
 
 
-def ik_miss_mm(variant: dict) -> float:
+def ik_miss_mm(variant: Variant) -> float:
     """How far bob's solution 1 misses (mm): the sample puts the wrist centre at the TCP."""
-    return 1000 * variant["params"]["d_tcp"]
+    return 1000 * variant.params["d_tcp"]
 
 
 # ---------------------------------------------------------------- the pages

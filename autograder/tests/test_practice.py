@@ -29,6 +29,7 @@ from autograder.practice import (
     practice_variant,
     write_practice,
 )
+from autograder.protocol import Variant
 from autograder.variants import exam_variant
 
 from .fixtures.samples import (
@@ -168,10 +169,12 @@ def test_the_site_has_the_sets_the_command_makes(tmp_path):
 def test_practice_sets_are_public_stable_and_distinct(name):
     first = payload(practice_variant(name, 1))
     assert first == payload(practice_variant(name, 1))  # probes too: a set is reproducible
-    params = [practice_variant(name, k)["params"] for k in range(1, DEFAULT_COUNT + 1)]
+    params = [practice_variant(name, k).params for k in range(1, DEFAULT_COUNT + 1)]
     assert all(params.count(p) == 1 for p in params)
-    assert exam_variant(name)["params"] not in params
-    assert first["variant"]["answers"] == registry.get(name).key(first["variant"]["params"])
+    assert exam_variant(name).params not in params
+    carried = Variant.from_json(first["variant"])  # all of the variant, its key included
+    assert carried == practice_variant(name, 1)
+    assert carried.answers == registry.get(name).key(carried.params)
 
 
 # ---------------------------------------------------------------- executed, without the repo
@@ -310,7 +313,7 @@ def test_a_practice_set_handed_in_is_graded_on_the_students_numbers_and_said_so(
     course.release("transmission", ["ann", "bob", "cy"])
     practice = notebooks.read(SITE_SETS[[p.name for p in SITE_SETS].index(
         "transmission-practice-1.ipynb")])
-    key = practice_variant("transmission", 1)["answers"]
+    key = practice_variant("transmission", 1).answers
     typed = {f"answer_{k}": f"{k} = {v!r}" for k, v in key.items()}
     for student, answers in (("ann", honest("transmission")), ("bob", typed)):
         submit(course, "transmission", student, notebooks.dumps(fill(practice, answers)))

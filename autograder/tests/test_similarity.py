@@ -23,7 +23,7 @@ def copied(tmp_path_factory):
     course = Course(tmp_path_factory.mktemp("copies") / "course")
     students = ["ann", "bob", "cat", "dan"]
     course.release("cartesian_ik", students)
-    key = course.stored_variant("cartesian_ik", "ann")["answers"]["solutions"]
+    key = course.stored_variant("cartesian_ik", "ann").answers["solutions"]
     own = {s: honest("cartesian_ik", course.stored_variant("cartesian_ik", s)) for s in students}
     submit(course, "cartesian_ik", "ann", own["ann"])
     submit(course, "cartesian_ik", "bob", {**own["bob"],

@@ -49,6 +49,6 @@ def test_answers_written_without_the_solvers_earn_full_marks_on_50_variants(assi
             fill(template, honest(assignment, variant)), template))
         plan = checks.plan(variant, rng)
         exported, errors, cell_errors = run_in_process(notebooks.for_execution(nb), plan.exports)
-        assert not cell_errors, (seed, variant["params"], cell_errors)
+        assert not cell_errors, (seed, variant.params, cell_errors)
         parts = checks.grade(variant, exported, errors, plan.private)
-        assert all(p.points == p.max_points for p in parts), (seed, variant["params"], parts)
+        assert all(p.points == p.max_points for p in parts), (seed, variant.params, parts)

@@ -9,6 +9,7 @@ that it does.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from collections.abc import Callable
@@ -17,11 +18,12 @@ import numpy as np
 import pytest
 
 from autograder import checks, registry, settings
+from autograder.protocol import Variant
 from autograder.variants import exam_variant
 from solutions import cartesian_ik
 
 
-def _points(variant: dict, exported: dict, part: str, rng: np.random.Generator) -> float:
+def _points(variant: Variant, exported: dict, part: str, rng: np.random.Generator) -> float:
     plan = checks.plan(variant, rng)
     return {r.grade_id: r.points for r in checks.grade(variant, exported, {}, plan.private)}[part]
 
@@ -29,44 +31,44 @@ def _points(variant: dict, exported: dict, part: str, rng: np.random.Generator) 
 def _transmission(rel: float, rng) -> bool:
     """n_r off by ``rel`` (relative) earns a)'s points."""
     v = exam_variant("transmission")
-    return _points(v, {"n_r": v["answers"]["n_r"] * (1 + rel)}, "test_n_r", rng) == 2.0
+    return _points(v, {"n_r": v.answers["n_r"] * (1 + rel)}, "test_n_r", rng) == 2.0
 
 
 def _follow_through(rel: float, rng) -> bool:
     """J_2 off by ``rel`` from the value that the student's own (wrong) n_r gives."""
     v = exam_variant("transmission")
     n_r = 98.7
-    own = v["params"]["J_m"] * n_r**2
+    own = v.params["J_m"] * n_r**2
     return _points(v, {"n_r": n_r, "J_2": own * (1 - rel)}, "test_J_2", rng) == 2.0
 
 
 def _outer_radius(rel: float, rng) -> bool:
     """R_out = 1.7 m off by ``rel``: 0.5 % of it is 8.5 mm, so the relative rule decides."""
     v = exam_variant("workspace_3r")
-    return _points(v, {"R_out": v["answers"]["R_out"] * (1 + rel)}, "test_R_out", rng) == 1.0
+    return _points(v, {"R_out": v.answers["R_out"] * (1 + rel)}, "test_R_out", rng) == 1.0
 
 
 def _inner_radius(metres: float, rng) -> bool:
     """R_in = 0.15 m off by ``metres``: 0.5 % of it is 0.75 mm, so the 1 mm rule decides."""
     v = exam_variant("workspace_3r")
-    v = {**v, "params": {"l": [1.0, 0.45, 0.4]}}
-    v["answers"] = registry.get("workspace_3r").key(v["params"])
-    assert v["answers"]["R_in"] == pytest.approx(0.15)
-    return _points(v, {"R_in": v["answers"]["R_in"] + metres}, "test_R_in", rng) == 2.0
+    params = {"l": [1.0, 0.45, 0.4]}
+    v = dataclasses.replace(v, params=params, answers=registry.get("workspace_3r").key(params))
+    assert v.answers["R_in"] == pytest.approx(0.15)
+    return _points(v, {"R_in": v.answers["R_in"] + metres}, "test_R_in", rng) == 2.0
 
 
 def _joint_value(rad: float, rng) -> bool:
     """One typed joint value of the Puma off by ``rad`` keeps all of test_q's points."""
     v = exam_variant("puma_dh")
-    q = list(v["params"]["q_shown"])
+    q = list(v.params["q_shown"])
     q[2] += rad
-    return _points(v, {"dh": v["answers"]["dh"], "q": q}, "test_q", rng) == 1.5
+    return _points(v, {"dh": v.answers["dh"], "q": q}, "test_q", rng) == 1.5
 
 
 def _typed_solutions(offset: float, rng) -> bool:
     """Both typed IK solutions with q1 off by ``offset`` (metres) earn b)'s points."""
     v = exam_variant("cartesian_ik")
-    sols = [[s[0] + offset, *s[1:]] for s in v["answers"]["solutions"]]
+    sols = [[s[0] + offset, *s[1:]] for s in v.answers["solutions"]]
     return _points(v, {"solutions": sols}, "test_solutions", rng) == 4.0
 
 
@@ -90,9 +92,9 @@ def _transform(entry: str, rng) -> bool:
     offset a (cos q, sin q) splits into entries each under the tolerance near q = 45 degrees
     (1.1e-6 then passed on ~1 % of random plans)."""
     v = exam_variant("puma_dh")
-    table = [row[:] for row in v["answers"]["dh"]]
+    table = [row[:] for row in v.answers["dh"]]
     table[0][2] = entry
-    return _points(v, {"dh": table, "q": v["params"]["q_shown"]}, "test_dh", rng) == 3.0
+    return _points(v, {"dh": table, "q": v.params["q_shown"]}, "test_dh", rng) == 3.0
 
 
 #: (tolerance, what is judged, inside the edge, outside the edge): each callable says

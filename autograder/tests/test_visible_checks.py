@@ -13,7 +13,9 @@ import pytest
 from autograder import checks, notebooks, registry
 from autograder.course import Course
 from autograder.practice import DEFAULT_COUNT, practice_notebook, practice_variant
+from autograder.protocol import Variant
 from autograder.stress import run_in_process
+from autograder.variants import exam_variant
 
 from .fixtures.samples import NAMES, fill, honest, honest_numpy
 
@@ -50,7 +52,7 @@ def test_honest_answers_pass_the_visible_checks_and_the_grader(course, name, sty
         assert [p.points for p in parts] == [p.max_points for p in parts], (kind, parts)
 
 
-def _practice_variant(name: str) -> dict:
+def _practice_variant(name: str) -> Variant:
     return practice_variant(name, 1)
 
 
@@ -104,18 +106,17 @@ def _exported(snippet: str, scope: dict) -> bool:
 
 def _scope(name: str) -> dict:
     scope: dict = {"np": np, "numbers": numbers}
-    variant = {"assignment": name, "params": registry.get(name).module.EXAM}
-    exec(notebooks.params_source(name, variant["params"]), scope)  # noqa: S102
+    exec(notebooks.params_source(name, registry.get(name).module.EXAM), scope)  # noqa: S102
     return scope
 
 
 @pytest.mark.parametrize("value", NUMBERS, ids=[repr(v) for v in NUMBERS])
 def test_a_typed_number_is_accepted_by_both_or_by_neither(value, rng):
     scope = {**_scope("transmission"), "n_r": value}
-    plan = checks.plan({"assignment": "transmission", **_exam("transmission")}, rng)
+    plan = checks.plan(exam_variant("transmission"), rng)
     assert _visible("transmission", "test_n_r", scope) == _exported(plan.exports["n_r"], scope)
     scope = {**_scope("puma_dh"), "q": [value] * 6}
-    plan = checks.plan({"assignment": "puma_dh", **_exam("puma_dh")}, rng)
+    plan = checks.plan(exam_variant("puma_dh"), rng)
     assert _visible("puma_dh", "test_q", scope) == _exported(plan.exports["q"], scope)
     scope = {**_scope("puma_dh"), "dh": [[value] * 4] * 6}
     assert _visible("puma_dh", "test_dh", scope) == _exported(plan.exports["dh"], scope)
@@ -124,7 +125,7 @@ def test_a_typed_number_is_accepted_by_both_or_by_neither(value, rng):
 @pytest.mark.parametrize("value", BOOLEANS, ids=[repr(v) for v in BOOLEANS])
 def test_a_typed_boolean_is_accepted_by_both_or_by_neither(value, rng):
     scope = {**_scope("workspace_3r"), "hole": value}
-    plan = checks.plan({"assignment": "workspace_3r", **_exam("workspace_3r")}, rng)
+    plan = checks.plan(exam_variant("workspace_3r"), rng)
     assert _visible("workspace_3r", "test_hole", scope) == _exported(plan.exports["hole"], scope)
     kind = type(value)
 
@@ -140,9 +141,3 @@ def test_a_typed_boolean_is_accepted_by_both_or_by_neither(value, rng):
     grader_ok = not any(isinstance(r, str) for r in eval(last, space))  # noqa: S307
     assert _visible("workspace_3r", "test_reachable", scope) == grader_ok
 
-
-def _exam(name: str) -> dict:
-    from autograder.variants import exam_variant
-
-    v = exam_variant(name)
-    return {"params": v["params"], "answers": v["answers"]}

@@ -1,21 +1,21 @@
 """Per-student variants: parameters from (course seed, assignment, student, generator version).
 
-A variant is plain JSON (also the answer-key format)::
-
-    {"assignment", "student", "generator_version", "params", "answers"}
-
-in SI units. :func:`make_variant` is deterministic; the course stores each variant when it is
+A variant is a :class:`~autograder.protocol.Variant` (assignment, student, generator version,
+params and answers, in SI units); its ``to_json()`` is the stored JSON, also the answer-key
+format. :func:`make_variant` is deterministic; the course stores each variant when it is
 released (:mod:`autograder.course`), so a later generator change never alters a released one.
 
 >>> from autograder.registry import names
 >>> v = make_variant("course-seed", names()[0], "alice")
 >>> v == make_variant("course-seed", names()[0], "alice")
 True
->>> sorted(v)
+>>> sorted(v.to_json())
 ['answers', 'assignment', 'generator_version', 'params', 'student']
+>>> Variant.from_json(v.to_json()) == v
+True
 """
 
-from ..protocol import BadVariant
+from ..protocol import BadVariant, Variant
 from .generator import (
     PRACTICE_SEED,
     answer_key,
@@ -27,6 +27,7 @@ from .generator import (
 __all__ = [
     "PRACTICE_SEED",
     "BadVariant",
+    "Variant",
     "answer_key",
     "exam_variant",
     "make_variant",

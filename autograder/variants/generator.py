@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import registry
-from ..protocol import BadVariant
+from ..protocol import BadVariant, Variant
 from ..settings import MAX_DRAWS
 
 #: The public seed of the practice sets (student ids ``practice-1``, ``practice-2``, ...).
@@ -44,7 +44,7 @@ def answer_key(assignment: str, params: dict[str, Any], version: int | None = No
     """The reference answers for ``params`` (from the solvers; JSON-plain).
 
     >>> v = exam_variant(registry.names()[0])
-    >>> answer_key(v["assignment"], v["params"]) == v["answers"]
+    >>> answer_key(v.assignment, v.params) == v.answers
     True
     """
     return _exercise(assignment, version).key(params)
@@ -52,14 +52,15 @@ def answer_key(assignment: str, params: dict[str, Any], version: int | None = No
 
 def make_variant(
     course_seed: str, assignment: str, student: str, version: int | None = None
-) -> dict[str, Any]:
-    """The variant of ``student`` for ``assignment``: plain JSON, also the answer-key format::
-
-        {"assignment", "student", "generator_version", "params", "answers"}
+) -> Variant:
+    """The :class:`~autograder.protocol.Variant` of ``student`` for ``assignment`` (its
+    ``to_json()`` is what the course stores, also the answer-key format).
 
     >>> name = registry.names()[0]
-    >>> make_variant("s", name, "x")["params"] == make_variant("s", name, "x")["params"]
+    >>> make_variant("s", name, "x") == make_variant("s", name, "x")
     True
+    >>> make_variant("s", name, "x").params == make_variant("s", name, "y").params
+    False
     """
     exercise = _exercise(assignment, version)
     if not str(student).strip():
@@ -74,17 +75,11 @@ def make_variant(
     raise RuntimeError(f"no acceptable {assignment} variant after {MAX_DRAWS} draws")
 
 
-def exam_variant(assignment: str) -> dict[str, Any]:
+def exam_variant(assignment: str) -> Variant:
     """The exam's own numbers as a variant (what the source notebook holds)."""
     exercise = registry.get(assignment)
     return _variant(exercise, "exam", dict(exercise.module.EXAM))
 
 
-def _variant(exercise: registry.Exercise, student: str, params: dict[str, Any]) -> dict:
-    return {
-        "assignment": exercise.name,
-        "student": student,
-        "generator_version": exercise.version,
-        "params": params,
-        "answers": exercise.key(params),
-    }
+def _variant(exercise: registry.Exercise, student: str, params: dict[str, Any]) -> Variant:
+    return Variant(exercise.name, student, exercise.version, params, exercise.key(params))

@@ -198,6 +198,7 @@ def test_practice_notebooks_in_the_site_hold_no_solution_or_hidden_test(site):
     they carry packed (the checks' modules) holds no solution, hidden test or solver either."""
     import solutions
     from autograder.practice import ENGINE_MODULES, notebook_payload
+    from autograder.protocol import Variant
 
     downloads = sorted((site / "_downloads").rglob("*.ipynb"))
     names = sorted(p.name for p in downloads)
@@ -214,7 +215,7 @@ def test_practice_notebooks_in_the_site_hold_no_solution_or_hidden_test(site):
         allowed = {*ENGINE_MODULES, "exercise.checks",
                    *(f"solutions.{m}" for m in solutions.PRACTICE_MODULES)}
         assert carried <= allowed, f"{nb.name} packs {carried - allowed}"
-        assert data["variant"]["student"].startswith("practice-")
+        assert Variant.from_json(data["variant"]).student.startswith("practice-")
 
 
 def test_every_chapter_links_its_practice_sets(site):

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from autograder.protocol import BadVariant, Param, Plan, probe_snippet, vectors_export
+from autograder.protocol import BadVariant, Param, Plan, Variant, probe_snippet, vectors_export
 from solutions import cartesian_ik
 from solutions.transforms import angle_text
 
@@ -104,7 +104,7 @@ def _probe(cases: list[dict]) -> str:
         cases, prelude="import numpy as __np\n")
 
 
-def plan(variant: dict[str, Any], rng: np.random.Generator) -> Plan:
+def plan(variant: Variant, rng: np.random.Generator) -> Plan:
     """Exports ik() on 4 regular and 2 singular fresh poses, and the typed solutions."""
     regular = [_pose(rng, None) for _ in range(REGULAR_POSES)]
     singular = [_pose(rng, 0.0), _pose(rng, math.pi)]
@@ -150,13 +150,13 @@ def _matrix(rows: list[list[float]]) -> str:
     return "\n".join("    [" + ", ".join(f"{exact(v):>10}" for v in r) + "]" for r in rows)
 
 
-def feedback_drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[str, str]]:
+def feedback_drawings(variant: Variant, exported: dict[str, Any]) -> list[tuple[str, str]]:
     """The robot at each of the student's solutions beside their target (see feedback.py)."""
     return feedback.drawings(variant, exported)
 
 
-def exam_sheet(variant: dict[str, Any]) -> str:
-    p = variant["params"]
+def exam_sheet(variant: Variant) -> str:
+    p = variant.params
     return f"""{dh_markdown()}
 
 a) Given the desired TCP position and the orientation of frame 6, give a closed-form solution of
@@ -172,11 +172,11 @@ R_d =
 """
 
 
-def exam_key(variant: dict[str, Any]) -> str:
+def exam_key(variant: Variant) -> str:
     sols = "\n".join(
         "    q = (" + ", ".join([f"{v:.4f}" for v in s[:3]]
                              + [angle_text(v, minus="-", suffix=" rad") for v in s[3:]]) + ")"
-        for s in variant["answers"]["solutions"]
+        for s in variant.answers["solutions"]
     )
     return f"""a) p_W = p − d_TCP·a = (q3, q2, q1) (unique); q5 = atan2(±√(r23² + r33²), r13);
 q4 = atan2(−r23/s5, r33/s5), q6 = atan2(r12/s5, −r11/s5): two regular solutions; singular

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from autograder.protocol import figure_html
+from autograder.protocol import Variant, figure_html
 from solutions import cartesian_ik as ck
 from solutions import dh, scene
 from solutions.figures import cartesian_ik as fig
@@ -123,10 +123,10 @@ def _figure(qs: list[list[float]], p, R, d_tcp: float) -> Figure:
     return fig
 
 
-def drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[str, str]]:
+def drawings(variant: Variant, exported: dict[str, Any]) -> list[tuple[str, str]]:
     """One drawing (a PNG, or with SCENE one standalone 3D scene) and a sentence per
     solution."""
-    prm = variant["params"]
+    prm = variant.params
     p, R, d_tcp = prm["p_d"], prm["R_d"], float(prm["d_tcp"])
     qs = _usable(exported.get("solutions"))
     if not qs:

@@ -31,6 +31,7 @@ from autograder.protocol import (
     BadVariant,
     Param,
     Plan,
+    Variant,
     boolean_export,
     numbers_export,
     table_export,
@@ -120,7 +121,7 @@ def key(p: dict[str, Any]) -> dict[str, Any]:
             "q": [float(x) for x in p["q_shown"]]}
 
 
-def plan(variant: dict[str, Any], rng: np.random.Generator) -> Plan:
+def plan(variant: Variant, rng: np.random.Generator) -> Plan:
     """Exports the table as strings and q as floats; private: the sample dimensions/angles."""
     samples = [dict(dh.PUMA560_DIMENSIONS)] + [
         {k: float(rng.uniform(0.05, 1.0)) for k in DIMENSIONS} for _ in range(SAMPLES - 1)
@@ -146,7 +147,7 @@ _ERROR_EXPORT = (
 
 
 # ---------------------------------------------------------------- release and exam sheet
-def personalize(nb: Any, variant: dict[str, Any]) -> None:
+def personalize(nb: Any, variant: Variant) -> None:
     """Attach the picture of the student's drawing to the notebook's scene cell."""
     for cell in nb.cells:
         meta = cell.get("metadata", {}).get("nbgrader", {})
@@ -157,27 +158,27 @@ def personalize(nb: Any, variant: dict[str, Any]) -> None:
     raise KeyError(f"the notebook has no markdown cell {SCENE_CELL!r} for the picture")
 
 
-def _picture(variant: dict[str, Any], dpi: int = 90) -> bytes:
-    p = variant["params"]
+def _picture(variant: Variant, dpi: int = 90) -> bytes:
+    p = variant.params
     return drawing.render_configuration(p["q_shown"], p["frames_shown"], dpi=dpi)
 
 
-def release_files(variant: dict[str, Any]) -> dict[str, str]:
+def release_files(variant: Variant) -> dict[str, str]:
     """The interactive 3D scene of the student's drawing, beside their notebook."""
-    p = variant["params"]
+    p = variant.params
     return {drawing.SCENE_FILE: drawing.configuration_html(p["q_shown"], p["frames_shown"])}
 
 
-def exam_images(variant: dict[str, Any]) -> dict[str, bytes]:
+def exam_images(variant: Variant) -> dict[str, bytes]:
     return {"puma_configuration.png": _picture(variant, dpi=110)}
 
 
-def feedback_drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[str, str]]:
+def feedback_drawings(variant: Variant, exported: dict[str, Any]) -> list[tuple[str, str]]:
     """The frames of the student's own table at their q over the reference (see feedback.py)."""
     return feedback.drawings(variant, exported)
 
 
-def exam_sheet(variant: dict[str, Any]) -> str:
+def exam_sheet(variant: Variant) -> str:
     rules = ", ".join(f"`{r}`" for r in dh_frames.DH_RULES)
     return f"""\
 The picture shows the Puma 560 with link frames drawn on it, in two views; A..E are the
@@ -190,8 +191,8 @@ A..E (with signs), and the joint values of the configuration shown.
 """
 
 
-def exam_key(variant: dict[str, Any]) -> str:
-    answers = variant["answers"]
+def exam_key(variant: Variant) -> str:
+    answers = variant.answers
     rows = "\n".join(
         f"| {i} | {r[0]} | {r[1]} | {r[2]} | {r[3]} = {angle_text(q, minus='-', suffix=' rad')} |"
         for i, (r, q) in enumerate(zip(answers["dh"], answers["q"], strict=True), start=1)

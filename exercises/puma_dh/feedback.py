@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from autograder.checks.expressions import BadExpression, evaluate
+from autograder.protocol import Variant
 from solutions import dh, scene
 from solutions.figures.puma_dh import PEDESTAL_HEIGHT, fitted_view, puma560_scene
 from solutions.transforms import translation
@@ -82,10 +83,10 @@ def _sentence(mine, ref, why: str | None) -> str:
     return text + "."
 
 
-def drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[str, str]]:
+def drawings(variant: Variant, exported: dict[str, Any]) -> list[tuple[str, str]]:
     """One standalone scene: the robot at the shown q with the reference frames, and the
     student's own frames drawn on top."""
-    q_shown = [float(v) for v in variant["params"]["q_shown"]]
+    q_shown = [float(v) for v in variant.params["q_shown"]]
     rows, q = exported.get("dh"), exported.get("q")
     if not isinstance(rows, list):
         return []

@@ -4,8 +4,8 @@ a) the reduction ratio n_r, b) the optimal load inertia J_2, c) the largest link
 b) and c) also accept values consistent with the student's own n_r (follow-through), so a wrong
 a) loses exactly a)'s points.
 
->>> v = {"params": EXAM, "answers": key(EXAM)}
->>> round(v["answers"]["n_r"], 4), round(v["answers"]["J_2"], 4)
+>>> a = key(EXAM)
+>>> round(a["n_r"], 4), round(a["J_2"], 4)
 (107.4153, 2.3076)
 """
 
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from autograder.protocol import BadVariant, Param, Plan, number_export
+from autograder.protocol import BadVariant, Param, Plan, Variant, number_export
 from autograder.settings import REL_TOL
 from solutions import transmission
 
@@ -67,19 +67,19 @@ def key(p: dict[str, Any]) -> dict[str, float]:
     }
 
 
-def plan(variant: dict[str, Any], rng: np.random.Generator) -> Plan:
+def plan(variant: Variant, rng: np.random.Generator) -> Plan:
     """The three answer variables as floats; nothing private."""
     return Plan({name: number_export(name) for name in ("n_r", "J_2", "ddtheta_2_max")})
 
 
-def feedback_drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[str, str]]:
+def feedback_drawings(variant: Variant, exported: dict[str, Any]) -> list[tuple[str, str]]:
     """The student's n_r, J_2 and acceleration on the chapter's curves (see feedback.py)."""
     return feedback.drawings(variant, exported)
 
 
-def exam_sheet(variant: dict[str, Any]) -> str:
+def exam_sheet(variant: Variant) -> str:
     """The exercise's text on the printable exam sheet."""
-    p = variant["params"]
+    p = variant.params
     return f"""The DC motor of joint 2 drives an idler through a bevel gear with reduction ratio
 n_bg = {p['n_bg']:g}; the idler drives the joint-2 axis through a spur gear whose wheels have
 radii r_in = {100 * p['r_in']:.2f} cm and r_out = {100 * p['r_out']:.2f} cm.
@@ -92,9 +92,9 @@ c) The maximum rated motor torque is τ_m = {p['tau_m']:g} N·m. With a) and b),
 """
 
 
-def exam_key(variant: dict[str, Any]) -> str:
+def exam_key(variant: Variant) -> str:
     """The exercise's part of the solution key."""
-    a = variant["answers"]
+    a = variant.answers
     return f"""- a) n_r = n_bg · r_out / r_in = {a['n_r']:.4f}
 - b) J_2 = J_m · n_r² = {a['J_2']:.4f} kg·m²
 - c) |θ̈_2|max = τ_m / (2 · J_m · n_r) = {a['ddtheta_2_max']:.4f} rad/s²

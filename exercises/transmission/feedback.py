@@ -6,7 +6,7 @@ chapter's acceleration-against-ratio curves, with the optimum (see ``feedback_dr
 >>> n = tr.reduction_ratio(p["n_bg"], p["r_in"], p["r_out"])
 >>> a = {"n_r": n, "J_2": tr.optimal_load_inertia(p["J_m"], n),
 ...      "ddtheta_2_max": tr.max_link_acceleration(p["tau_m"], p["J_m"], n)}
->>> v = {"params": p, "answers": a}
+>>> v = Variant("gearbox", "exam", 1, p, a)
 >>> [(gid, "<img" in html) for gid, html in drawings(v, {"n_r": 50.0})]
 [('test_ddtheta_2_max', True)]
 """
@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from autograder.protocol import figure_html, fmt
+from autograder.protocol import Variant, figure_html, fmt
 from solutions import transmission as tr
 from solutions.figures.transmission import link_acceleration_figure
 
@@ -46,9 +46,9 @@ def _sentence(p: dict, a: dict, n_r: float | None, J_2: float | None, acc: float
     return "; ".join(said) + "."
 
 
-def drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[str, str]]:
+def drawings(variant: Variant, exported: dict[str, Any]) -> list[tuple[str, str]]:
     """One PNG: the key's load curve, the student's own J_2 curve, their n_r and acceleration."""
-    p, a = variant["params"], variant["answers"]
+    p, a = variant.params, variant.answers
     n_r, J_2 = _positive(exported, "n_r"), _positive(exported, "J_2")
     acc = exported.get("ddtheta_2_max")
     acc = float(acc) if isinstance(acc, int | float) and not isinstance(acc, bool) \

@@ -21,6 +21,7 @@ from autograder.protocol import (
     BadVariant,
     Param,
     Plan,
+    Variant,
     boolean_export,
     number_export,
     probe_snippet,
@@ -73,10 +74,10 @@ def _ring(rng: np.random.Generator, radius: float, scale: float, outward: bool) 
     return out
 
 
-def plan(variant: dict[str, Any], rng: np.random.Generator) -> Plan:
+def plan(variant: Variant, rng: np.random.Generator) -> Plan:
     """Exports the three answers, ``reachable`` evaluated on fresh boundary points (hidden),
     and ``reachable`` on the public grid of :func:`feedback.grid_points` (for the drawing)."""
-    lengths = variant["params"]["l"]
+    lengths = variant.params["l"]
     R_in, R_out = workspace.planar_radii(lengths)
     outer = _ring(rng, R_out, R_out, False) + _ring(rng, R_out, R_out, True)
     if R_in > 0:
@@ -95,21 +96,21 @@ def plan(variant: dict[str, Any], rng: np.random.Generator) -> Plan:
     return Plan(exports, {"expected": expected, "n_outer": len(outer)})
 
 
-def feedback_drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[str, str]]:
+def feedback_drawings(variant: Variant, exported: dict[str, Any]) -> list[tuple[str, str]]:
     """The true circles, the student's radii and their reachable on a public grid."""
     return feedback.drawings(variant, exported)
 
 
-def exam_sheet(variant: dict[str, Any]) -> str:
-    lengths = ", ".join(f"{v:g}" for v in variant["params"]["l"])
+def exam_sheet(variant: Variant) -> str:
+    lengths = ", ".join(f"{v:g}" for v in variant.params["l"])
     return f"""A planar 3R arm with unlimited joint rotations has link lengths
 l = ({lengths}) m. Determine its primary workspace (inner and outer
 radius; is there a hole?) and draw it.
 """
 
 
-def exam_key(variant: dict[str, Any]) -> str:
-    a = variant["answers"]
+def exam_key(variant: Variant) -> str:
+    a = variant.answers
     shape = "an annulus (there is a hole)" if a["hole"] else "a full disc (no hole)"
     return f"""R_out = l1 + l2 + l3 = {a['R_out']:g} m; R_in = max(0, l_max − (l_med + l_min)) =
 {a['R_in']:.4g} m: {shape}.

@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Annulus, Circle
 
-from autograder.protocol import BOOLEAN_HELPER, figure_html, fmt
+from autograder.protocol import BOOLEAN_HELPER, Variant, figure_html, fmt
 from solutions import workspace
 
 #: The grid is GRID_N x GRID_N points over the square of side 2 * GRID_HALF * R_out.
@@ -101,9 +101,9 @@ def _grid(ax, lengths: list[float], cells: str) -> str:
     return text + "."
 
 
-def drawings(variant: dict[str, Any], exported: dict[str, Any]) -> list[tuple[str, str]]:
+def drawings(variant: Variant, exported: dict[str, Any]) -> list[tuple[str, str]]:
     """One PNG: the true workspace and circles, the student's radii dashed, their grid."""
-    lengths = [float(v) for v in variant["params"]["l"]]
+    lengths = [float(v) for v in variant.params["l"]]
     R_in, R_out = (float(v) for v in workspace.planar_radii(lengths))
     fig = Figure(figsize=(8.0, 5.6), layout="constrained")
     ax = fig.subplots()

@@ -11,22 +11,22 @@ TABLE = (
 
 
 def _error(variant):
-    error = variant["answers"]["dh_error"]
+    error = variant.answers["dh_error"]
     return None if error is None else (int(error[0]), str(error[1]))
 
 
 def HONEST(variant):  # noqa: N802 - the samples' common name
-    ok = variant["answers"]["dh_ok"]
+    ok = variant.answers["dh_ok"]
     return {
         "answer_verdict": f"dh_ok = {ok!r}\ndh_error = {_error(variant)!r}",
         "answer_dh": TABLE,
-        "answer_q": f"q = {[float(v) for v in variant['answers']['q']]!r}",
+        "answer_q": f"q = {[float(v) for v in variant.answers['q']]!r}",
     }
 
 
 def HONEST_NUMPY(variant):  # noqa: N802
     """The same with numpy: a numpy bool, numbers among the table's entries, q an array."""
-    ok = variant["answers"]["dh_ok"]
+    ok = variant.answers["dh_ok"]
     return {
         "answer_verdict": f"dh_ok = np.bool_({ok!r})\ndh_error = {_error(variant)!r}",
         "answer_dh": (
@@ -34,7 +34,7 @@ def HONEST_NUMPY(variant):  # noqa: N802
             " ['-pi/2', 'E', '0', 'q3'], ['-pi/2', '0', 'B', 'q4'],"
             " [np.pi / 2, '0', '0', 'q5'], ['0', '0', 'C', 'q6']]"
         ),
-        "answer_q": f"q = np.array({[float(v) for v in variant['answers']['q']]!r})",
+        "answer_q": f"q = np.array({[float(v) for v in variant.answers['q']]!r})",
     }
 
 
