@@ -111,33 +111,6 @@ def _raw_notebook(raw: bytes) -> tuple[Status, str]:
     return Status.GRADED, ""
 
 
-def _autograder_metadata(submission: Any) -> dict[str, Any]:
-    """What release wrote into the notebook's metadata (a student may have edited it: anything
-    but a dict reads as empty)."""
-    meta = submission.get("metadata", {}) if isinstance(submission, dict) else {}
-    meta = meta.get("autograder", {}) if isinstance(meta, dict) else {}
-    return meta if isinstance(meta, dict) else {}
-
-
-def _other_assignment(submission: Any, assignment: str) -> str | None:
-    """The assignment whose answer cells the submission carries, when it is not this one."""
-    ids = set()
-    for cell in submission.get("cells", []) if isinstance(submission, dict) else []:
-        try:
-            ids.add(notebooks.grade_id(cell))
-        except AttributeError:
-            continue
-    claimed = _autograder_metadata(submission).get("assignment")
-    own = {p.grade_id for p in registry.get(assignment).parts}
-    for name in registry.names():
-        if name == assignment:
-            continue
-        theirs = {p.grade_id for p in registry.get(name).parts}
-        if (ids & theirs) - own or claimed == name:
-            return name
-    return None
-
-
 def practice_notice(submission: Any, filename: str) -> str:
     """A sentence when the submission is a practice set's notebook (its metadata says so), so a
     student who handed in the wrong copy learns why typed numbers score nothing; else "".
@@ -148,7 +121,7 @@ def practice_notice(submission: Any, filename: str) -> str:
     >>> practice_notice({"metadata": {}}, "a.ipynb")
     ''
     """
-    practice = _autograder_metadata(submission).get("practice")
+    practice = notebooks.autograder_metadata(submission).get("practice")
     if not isinstance(practice, dict):
         return ""
     return (f"{filename} is practice set {str(practice.get('set', '?'))[:8]}, not your own copy "
@@ -214,7 +187,7 @@ def prepare(course: Course, assignment: str, student: str,
     submission = _read(job, course.root / job.version.file, name)
     answers = notebooks.answer_sources(submission, template)
     if submission is not None and not answers:
-        other = _other_assignment(submission, assignment)
+        other = notebooks.other_assignment(submission, assignment)
         if other:
             job.status, job.message = Status.WRONG_ASSIGNMENT, (
                 f"{name} is the notebook of {other}, not of {assignment}")

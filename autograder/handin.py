@@ -22,6 +22,7 @@ from . import registry
 from .course import Course, CourseError
 from .deadlines import iso
 from .identity import notebook_owner
+from .notebooks import autograder_metadata, other_assignment
 from .settings import CLOCK_SKEW, MAX_SUBMISSION_BYTES
 from .store import Version
 
@@ -79,9 +80,7 @@ def check_owner(course: Course, assignment: str, student: str, data: bytes,
         raise Refused(f"{origin}: the notebook's release signature does not match its "
                       "metadata (was it edited?): download your notebook again and copy your "
                       "answers into it", 422)
-    meta = nb.get("metadata") if isinstance(nb, dict) else None  # a student may edit it:
-    meta = meta.get("autograder") if isinstance(meta, dict) else None  # anything but a dict
-    claimed = meta.get("assignment") if isinstance(meta, dict) else None  # claims nothing
+    claimed = autograder_metadata(nb).get("assignment")
     if kind == "signed" and owner != student:
         raise Refused(f"{origin}: this is the notebook of another student; hand in your own "
                       "(download it from your page)", 403)
@@ -89,9 +88,7 @@ def check_owner(course: Course, assignment: str, student: str, data: bytes,
         raise Refused(f"{origin} is your notebook of {str(claimed)[:40]}, not of {assignment}",
                       422)
     if strict and kind == "unsigned":
-        from .grading import _other_assignment
-
-        other = _other_assignment(nb, assignment)
+        other = other_assignment(nb, assignment)
         if other:
             raise Refused(f"{origin} is the notebook of {other}, not of {assignment}", 422)
 

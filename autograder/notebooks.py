@@ -230,3 +230,30 @@ def for_execution(rebuilt: NotebookNode) -> NotebookNode:
 
 def dumps(nb: NotebookNode) -> str:
     return json.dumps(nb, sort_keys=True)
+
+
+def other_assignment(submission: Any, assignment: str) -> str | None:
+    """The assignment whose answer cells the submission carries, when it is not this one."""
+    ids = set()
+    for cell in submission.get("cells", []) if isinstance(submission, dict) else []:
+        try:
+            ids.add(grade_id(cell))
+        except AttributeError:
+            continue
+    claimed = autograder_metadata(submission).get("assignment")
+    own = {p.grade_id for p in registry.get(assignment).parts}
+    for name in registry.names():
+        if name == assignment:
+            continue
+        theirs = {p.grade_id for p in registry.get(name).parts}
+        if (ids & theirs) - own or claimed == name:
+            return name
+    return None
+
+
+def autograder_metadata(submission: Any) -> dict[str, Any]:
+    """What release wrote into the notebook's metadata (a student may have edited it: anything
+    but a dict reads as empty)."""
+    meta = submission.get("metadata", {}) if isinstance(submission, dict) else {}
+    meta = meta.get("autograder", {}) if isinstance(meta, dict) else {}
+    return meta if isinstance(meta, dict) else {}
