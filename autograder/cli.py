@@ -222,7 +222,7 @@ def _grade(course, args: argparse.Namespace) -> int:
 
     students = args.student or submitted_students(course, args.assignment)
     if not students:
-        print(f"no submissions of {args.assignment} in {course.path('submitted')}",
+        print(f"no hand-ins of {args.assignment} in {course.store.path}",
               file=sys.stderr)
         return 0
     with _bar(len(students), f"grade {args.assignment}") as bar:
@@ -312,7 +312,7 @@ def _feedback(course, args: argparse.Namespace) -> int:
 
     if args.zip:
         check_zip_dest(args.zip)
-    graded = course.path("autograded")
+    graded = course.autograded_dir()
     n = sum(1 for p in graded.glob(f"*/{args.assignment}/{args.assignment}.ipynb"))
     with _bar(n, f"feedback {args.assignment}") as bar:
         pages = generate(course, args.assignment, progress=bar.update)

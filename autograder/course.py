@@ -140,6 +140,18 @@ class Layout:
         return self.path("autograder", "feedback", assignment, check_student_id(student),
                          f"{int(version_id)}.html")
 
+    def autograded_dir(self, assignment: str | None = None,
+                       student: str | None = None) -> Path:
+        """nbgrader's autograded notebooks (``autograded/<student>/<A>/``)."""
+        parts = [p for p in (student, assignment) if p is not None]
+        return self.path("autograded", *parts)
+
+    def deadlines_path(self) -> Path:
+        return self.path("deadlines.json")
+
+    def roster_path(self) -> Path:
+        return self.path("roster.json")
+
     def lock_path(self, name: str) -> Path:
         return self.path("autograder", f"{name}.lock")
 

@@ -32,7 +32,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from .course import Course, CourseError, check_student_id, write_json
+from .course import Course, CourseError, Layout, check_student_id, write_json
 from .settings import LATE_POLICY
 
 DAY = 86_400
@@ -134,7 +134,7 @@ class LatePolicy:
 
 # ---------------------------------------------------------------------- the course's file
 def path_of(root: Path) -> Path:
-    return Path(root) / "deadlines.json"
+    return Layout(root).deadlines_path()
 
 
 def load(root: Path) -> dict[str, Any]:

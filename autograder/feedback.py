@@ -61,7 +61,7 @@ def generate(
 ) -> list[Path]:
     """One HTML page per graded student: ``DIR/feedback/<student>/<A>/<A>.html``."""
     registry.get(assignment)
-    graded = course.path("autograded")
+    graded = course.autograded_dir()
     students = sorted(p.name for p in graded.iterdir()
                       if (p / assignment / f"{assignment}.ipynb").exists()) if graded.exists() \
         else []

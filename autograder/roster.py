@@ -91,7 +91,7 @@ def read(path: Path) -> list[dict[str, str]]:
 
 
 def path_of(course: Course) -> Path:
-    return course.path("roster.json")
+    return course.roster_path()
 
 
 def load(course: Course) -> dict[str, dict[str, str]]:

@@ -113,8 +113,6 @@ class SecurityHeaders:
 
         length = dict(scope.get("headers") or []).get(b"content-length", b"")
         if length.isdigit() and int(length) > MAX_BODY_BYTES:
-            request = Request(scope)
-            request.state.too_large = True
             sentence = (f"The upload is larger than {MAX_SUBMISSION_BYTES // 1024**2} MB: "
                         "nothing was stored.")
             if scope["path"].startswith("/api/"):
