@@ -16,26 +16,28 @@ from autograder.variants import exam_variant, make_variant
 from .fixtures.samples import WRONG, WRONG_LOSS, fill, honest
 
 
-def _grade(variant, exported, errors=None, rng=None):
-    plan = checks.plan(variant, rng if rng is not None else np.random.default_rng(0))
+def _grade(variant, exported, errors=None, *, rng):
+    """The parts' results; ``rng`` (the test's own, from TEST_SEED) draws the plan's probes."""
+    plan = checks.plan(variant, rng)
     return {r.grade_id: r for r in checks.grade(variant, exported, errors or {}, plan.private)}
 
 
 @pytest.mark.parametrize("values", [(107.38, 2.3061, 6.9845), (107.4153, 2.3076, 6.9823)])
-def test_transmission_accepts_the_exams_rounding(values):
+def test_transmission_accepts_the_exams_rounding(values, rng):
     got = _grade(exam_variant("transmission"), dict(zip(
-        ["n_r", "J_2", "ddtheta_2_max"], values, strict=True)))
+        ["n_r", "J_2", "ddtheta_2_max"], values, strict=True)), rng=rng)
     assert [r.points for r in got.values()] == [2.0, 2.0, 2.0]
 
 
-def test_transmission_wrong_and_follow_through():
+def test_transmission_wrong_and_follow_through(rng):
     got = _grade(exam_variant("transmission"), {"n_r": 98.7, "J_2": 2e-4 * 98.7**2,
-                                                "ddtheta_2_max": 0.3 / (2 * 2e-4 * 98.7)})
+                                                "ddtheta_2_max": 0.3 / (2 * 2e-4 * 98.7)},
+                 rng=rng)
     assert got["test_n_r"].points == 0 and "expected 107.42" in got["test_n_r"].message
     assert got["test_J_2"].points == 2 and "follow-through" in got["test_J_2"].message
     assert got["test_ddtheta_2_max"].points == 2
     got = _grade(exam_variant("transmission"), {"n_r": 107.4, "J_2": "2.3"},
-                 {"ddtheta_2_max": "NameError: name 'ddtheta_2_max' is not defined"})
+                 {"ddtheta_2_max": "NameError: name 'ddtheta_2_max' is not defined"}, rng=rng)
     assert got["test_J_2"].points == 0 and "should be a number" in got["test_J_2"].message
     assert "NameError" in got["test_ddtheta_2_max"].message
 
@@ -75,7 +77,7 @@ def test_dh_offsets_move_q_and_bad_entries_are_safe(rng):
         evaluate("9**9**9", {"pi": math.pi})
 
 
-def test_ik_sets_modulo_two_pi_any_order():
+def test_ik_sets_modulo_two_pi_any_order(rng):
     same_set = registry.get("cartesian_ik").checks_module.same_set
 
     a = [[1, 2, 3, math.pi, 3 * math.pi / 4, math.pi / 4], [1, 2, 3, 0, -3 * math.pi / 4, 0.5]]
@@ -86,9 +88,9 @@ def test_ik_sets_modulo_two_pi_any_order():
     v = exam_variant("cartesian_ik")
     sols = v.answers["solutions"]
     typed = [[round(x, 4) for x in s] for s in reversed(sols)]
-    got = _grade(v, {"solutions": typed})
+    got = _grade(v, {"solutions": typed}, rng=rng)
     assert got["test_solutions"].points == 4.0
-    got = _grade(v, {"solutions": typed + [[0, 0, 0, 0, 0, 0]]})
+    got = _grade(v, {"solutions": typed + [[0, 0, 0, 0, 0, 0]]}, rng=rng)
     assert got["test_solutions"].points == 3.0
 
 
@@ -162,3 +164,82 @@ def test_a_planted_drawing_is_a_plausible_puma_drawing():
             dh_frames.PLANT_AMOUNTS["origin_off"], 1e-9) + 1e-9
         axes = module.drawing.joint_axes(v.params["q_shown"])
         assert dh_frames.judge_drawing(correct, axes).ok
+
+
+# Exercise checks the issue found unguarded (issue 19). They would live in the exercise
+# folders (exercises/<name>/tests/), but pytest's testpaths do not reach there: like the
+# exercise tests above, they are here.
+def _workspace_variant(lengths: list[float]) -> Variant:
+    module = registry.get("workspace_3r").module
+    return Variant("workspace_3r", "edge-test", module.VERSION, {"l": lengths},
+                   module.key({"l": lengths}))
+
+
+@pytest.mark.parametrize("lengths", [[1.0, 0.4, 0.3], [0.5, 0.4, 0.3]], ids=["hole", "disc"])
+def test_reachable_earns_a_share_per_boundary_ring(lengths, rng):
+    """``reachable`` is judged ring by ring: all right near the outer boundary and wrong near
+    the inner one (on every point, or on one) earns the outer ring's half, never all or
+    nothing."""
+    v = _workspace_variant(lengths)
+    private = checks.plan(v, rng).private
+    expected, n = private["expected"], private["n_outer"]
+    outer, inner = expected[:n], expected[n:]
+    assert set(outer) == {True, False}  # both sides of the outer ring
+
+    def points(got: list[bool]) -> float:
+        results = checks.grade(v, {**v.answers, "reachable": got}, {}, private)
+        return next(r for r in results if r.grade_id == "test_reachable").points
+
+    def one_wrong(ring: list[bool]) -> list[bool]:
+        i = int(rng.integers(len(ring)))
+        return ring[:i] + [not ring[i]] + ring[i + 1:]
+
+    assert points(outer + inner) == 2.0
+    assert points(outer + [not e for e in inner]) == 1.0
+    if v.answers["hole"]:  # "r <= R_out": the hole forgotten, right up to the outer circle
+        assert points(outer + [True] * len(inner)) == 1.0
+    assert points(outer + one_wrong(inner)) == 1.0
+    assert points(one_wrong(outer) + inner) == 1.0
+    assert points(one_wrong(outer) + one_wrong(inner)) == 0.0
+    assert points([not e for e in expected]) == 0.0
+
+
+def _honest_ik():
+    """The HONEST sample's ``ik``, run here (it needs only numpy and math)."""
+    scope = {"np": np}
+    exec(honest("cartesian_ik")["answer_ik"], scope)  # noqa: S102 - our own sample answer
+    return scope["ik"]
+
+
+def test_an_empty_solution_list_at_a_singular_pose_earns_nothing(rng):
+    v = exam_variant("cartesian_ik")
+    private = checks.plan(v, rng).private
+    ik = _honest_ik()
+    right = [[[float(x) for x in s] for s in ik(c["p"], c["R"], c["d_tcp"])]
+             for c in private["singular"]]
+    assert len(right) == 2 and all(right)
+
+    def points(got: list) -> float:
+        results = checks.grade(v, {**v.answers, "ik_singular": got}, {}, private)
+        return next(r for r in results if r.grade_id == "test_ik_singular").points
+
+    assert points(right) == 3.0
+    assert points([right[0], []]) == 1.5  # "no solution" at q5 = pi: that pose is wrong
+    assert points([[], right[1]]) == 1.5
+    assert points([[], []]) == 0.0
+
+
+@pytest.mark.parametrize("theta", ["2*q2", "-q2", "0", "q2*q2", "q2 + q2/2"])
+def test_a_dh_theta_that_is_not_q_plus_a_constant_is_wrong(theta, rng):
+    """Any theta entry gives the reference transform *at the angle it produces*; only its
+    being q_i plus a constant makes it the same joint (``q2 - pi/2`` is, ``2*q2`` is not)."""
+    v = exam_variant("puma_dh")
+    private = checks.plan(v, rng).private
+    check_row = registry.get("puma_dh").checks_module.check_row
+    assert check_row(2, ["0", "A", "D", "q2 - pi/2"], REFERENCE_DH[1], private) is None
+    assert check_row(2, ["0", "A", "D", theta], REFERENCE_DH[1], private) == \
+        "theta must be q2 plus a constant"
+    table = [row[:] for row in REFERENCE_DH]
+    table[1][3] = theta
+    got = _grade(v, {"dh": table, "q": v.params["q_shown"]}, rng=rng)["test_dh"]
+    assert got.points == 2.5 and "row 2 is wrong: theta must be q2 plus a constant" in got.message

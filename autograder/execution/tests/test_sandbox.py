@@ -50,6 +50,9 @@ def _attack(source: str) -> tuple[nbformat.NotebookNode, dict[str, str]]:
 
 
 # Honest part a, a fatal part b, honest part c: the run must recover and export a and c.
+# Only the cases whose status is "timeout" run under SHORT limits; the fatal cells that end on
+# their own run under LIMITS, so that how fast a busy machine writes 512 MB (oom_kill) or
+# starts a kernel never decides their status (issue 19: 1.5 s was too thin at a load of 3).
 RECOVERY = {
     "loop": ("while True:\n    pass", "timeout", "cell 1 ran past 1.5 s"),
     "exit": ("import os\nos._exit(0)", "dead_kernel", "the kernel exited (code 0) while"),
@@ -215,6 +218,12 @@ def attacks(tmp_path_factory, listener):
         ours.add(uid)
         return uid
 
+    recover = {f"recover_{name}": (_nb("a = 1.5", attack, "c = a * 2"), {"a": "a", "c": "c"})
+               for name, (attack, _, _) in RECOVERY.items()}
+    stopped = {name: _attack(TIMEOUTS[name]) for name in TIMEOUT_CASES}
+    stopped |= {f"recover_{name}": recover.pop(f"recover_{name}")
+                for name, (_, status, _) in RECOVERY.items() if status == "timeout"}
+    cases |= recover  # they end on their own: LIMITS' 20 s, never the 1.5 s of SHORT
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(sandbox, "allocate_uid", allocate_and_remember)
         patch.setattr(kernel, "allocate_uid", allocate_and_remember)
@@ -222,13 +231,8 @@ def attacks(tmp_path_factory, listener):
             results = run_notebooks(list(cases.values()), jobs=2, limits=LIMITS)
         rss_growth_kib = peak.growth // 1024
         out = dict(zip(cases, results, strict=True))
-        stopped = [_attack(TIMEOUTS[name]) for name in TIMEOUT_CASES]
-        stopped += [
-            (_nb("a = 1.5", attack, "c = a * 2"), {"a": "a", "c": "c"})
-            for attack, _, _ in RECOVERY.values()
-        ]
-        names = list(TIMEOUT_CASES) + [f"recover_{name}" for name in RECOVERY]
-        out.update(zip(names, run_notebooks(stopped, jobs=2, limits=SHORT), strict=True))
+        out.update(zip(stopped, run_notebooks(list(stopped.values()), jobs=2, limits=SHORT),
+                       strict=True))
     assert ours, "the runs allocated no sandbox uid: the leftover check would see nothing"
     left = []
     for p in psutil.process_iter(["cmdline", "uids"]):

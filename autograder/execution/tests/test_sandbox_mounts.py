@@ -3,13 +3,17 @@ kernel's own command line (bwrap, setpriv, prlimit) reports what it can read and
 
 Read-only roots (/usr, /etc, the interpreter's prefix), the one writable bind (the socket
 directory), the private /tmp and cwd, and the file-size, open-file and tmpfs limits, each
-just under and just over its number.
+just under and just over its number. The mount table the process sees
+(``/proc/self/mountinfo``) is compared with what the sandbox means to bind: every mount point
+and its read-only flag (a failed write alone proves nothing: a non-root uid gets EACCES on a
+writable /etc too).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -65,6 +69,8 @@ PROBE = textwrap.dedent("""
     out["tmp_filled_at"] = written
     out["tmp_full"] = result
     out["uid"] = os.getuid()
+    with open("/proc/self/mountinfo") as f:
+        out["mountinfo"] = f.read()
     print(json.dumps(out))
 """)
 
@@ -102,7 +108,7 @@ def probed():
         finally:
             sandbox.release_uid(uid)
         assert done.returncode == 0, done.stderr
-        return json.loads(done.stdout), uid
+        return json.loads(done.stdout), uid, ipc_dir
 
 
 @pytest.mark.parametrize("root", ["usr", "etc", "prefix", "base_prefix", "root"])
@@ -134,3 +140,55 @@ def test_tmpfs_limit(probed):
     # full within one chunk of its size, never past it
     assert LIMITS.tmp_bytes - LIMITS.file_bytes <= probed[0]["tmp_filled_at"] \
         <= LIMITS.tmp_bytes + LIMITS.file_bytes
+
+
+# ---------------------------------------------------------------------- the mount table
+def _unescape(path: str) -> str:
+    """A mountinfo path (spaces, tabs, newlines and backslashes as octal escapes)."""
+    return re.sub(r"\\([0-7]{3})", lambda m: chr(int(m.group(1), 8)), path)
+
+
+def _mounts(mountinfo: str) -> dict[str, set[str]]:
+    """mount point -> its per-mount options (``ro``/``rw``, ...), the last mount on top."""
+    table = {}
+    for line in mountinfo.splitlines():
+        fields = line.split()
+        if fields:
+            table[_unescape(fields[4])] = set(fields[5].split(","))
+    return table
+
+
+def _read_only_roots() -> list[str]:
+    """What the sandbox means to bind read-only: /usr, /etc, the real top-level directories of
+    the host's root (/bin, /lib, ... when not symlinks into /usr) and the Python roots
+    (:func:`sandbox._python_roots`, the list ``bwrap_args`` binds)."""
+    tops = [t for t in ("/bin", "/sbin", "/lib", "/lib32", "/lib64", "/libx32")
+            if os.path.isdir(t) and not os.path.islink(t)]
+    return ["/usr", "/etc", *tops, *sandbox._python_roots()]
+
+
+def _under(path: str, root: str) -> bool:
+    return path == root or path.startswith(root.rstrip("/") + "/")
+
+
+def test_the_mount_table_is_the_intended_one_and_its_roots_are_read_only(probed):
+    table = _mounts(probed[0]["mountinfo"])
+    ipc_dir = probed[2]
+    read_only = _read_only_roots()
+    writable = [SANDBOX_TMP, ipc_dir]
+    masked = sandbox._masked_project_dirs(sandbox._python_roots())  # empty tmpfs over ours
+    assert any(_under(sys.prefix, r) for r in read_only)  # the venv is among them
+    for point in read_only + writable + ["/", "/proc", "/dev"]:
+        assert point in table, (point, sorted(table))
+    for point, options in table.items():
+        if point in masked:
+            continue
+        if any(_under(point, r) for r in read_only):  # a root, or a host mount under one
+            assert "ro" in options, (point, options)
+        elif point in writable:
+            assert "rw" in options, (point, options)
+        else:  # bwrap's own: the new root, a private /proc and a minimal /dev
+            assert point == "/" or _under(point, "/proc") or _under(point, "/dev"), \
+                f"{point} is mounted in the sandbox but is not meant to be"
+    assert "rw" in table[SANDBOX_TMP] and "rw" in table[ipc_dir]
+

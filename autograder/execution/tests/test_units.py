@@ -6,9 +6,11 @@ import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
-from autograder.execution import Limits, run_notebook, run_notebooks
+from autograder.execution import Limits, run_notebook, run_notebooks, sandbox
 from autograder.execution.capture import CappedText, student_traceback
 from autograder.execution.exports import check_source, parse_value
+
+from .test_sandbox_mounts import _read_only_roots
 
 
 def test_limits_reject_nonsense():
@@ -126,3 +128,19 @@ def test_unsandboxed_exports_and_dead_kernel():
     assert [c.status for c in result.cells] == ["error", "ok"]
     assert result.cells[0].message == "the kernel exited (code 0) while running cell 0"
     assert result.message.startswith(result.cells[0].message) and result.exports == {"x": 1}
+
+
+def test_the_command_line_binds_read_only_all_it_binds_but_the_socket_directory(tmp_path):
+    """Without starting the sandbox, bwrap_args' binds: /usr, /etc and the Python roots
+    read-only, the socket directory the only writable one (the mount table itself is read
+    inside the sandbox in test_sandbox_mounts)."""
+    ipc_dir = str(tmp_path / "k")
+    args = sandbox.bwrap_args("bwrap", Limits(), ipc_dir)
+    binds = {"ro": [], "rw": []}
+    for i, arg in enumerate(args):
+        if arg in ("--ro-bind", "--ro-bind-try"):
+            binds["ro"].append(args[i + 2])
+        elif arg in ("--bind", "--bind-try", "--dev-bind", "--dev-bind-try"):
+            binds["rw"].append(args[i + 2])
+    assert sorted(binds["ro"]) == sorted(_read_only_roots())
+    assert binds["rw"] == [ipc_dir]
