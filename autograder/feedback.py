@@ -48,9 +48,12 @@ def _api(course: Course):
     from nbconvert.preprocessors import CSSHTMLHeaderPreprocessor
     from nbgrader.preprocessors import ClearHiddenTests, GetGrades
 
+    from .nbgrader_ext import AddDrawings
+
     return course.nbgrader_api(
-        GenerateFeedback={"preprocessors": [ClearHiddenTests, GetGrades,
+        GenerateFeedback={"preprocessors": [AddDrawings, ClearHiddenTests, GetGrades,
                                             CSSHTMLHeaderPreprocessor]},
+        AddDrawings={"course_root": str(course.root)},
         ClearHiddenTests={"enforce_metadata": False},
         HTMLExporter={"mathjax_url": ""},
     )

@@ -6,11 +6,12 @@ could defeat), it writes the results of the grader's own checks into the test ce
 one-sentence message on stdout and the points as the cell's single ``execute_result``, which
 ``nbgrader.utils.determine_grade`` reads as partial credit), puts the student's parameters back
 into the locked cell (nbgrader restored the master copy), and adds a grading report on top.
-An exercise's optional ``feedback_drawings(variant, exported)`` hook (see
-:mod:`autograder.protocol`) adds drawings of the student's own answer, built here in the
+nbgrader's ``SaveAutoGrades`` then fills the gradebook and ``generate_feedback`` renders it,
+with :class:`AddDrawings` first: an exercise's optional ``feedback_drawings(variant,
+exported)`` hook (see :mod:`autograder.protocol`) draws the student's own answer, in the
 grader's process from the stored result and variant, as ``display_data`` outputs of the cells
-it names; a drawing that fails is replaced by a plain-text note, never a failed recording.
-nbgrader's ``SaveAutoGrades`` then fills the gradebook and ``generate_feedback`` renders it.
+it names; a drawing that fails is replaced by a plain-text note, never a failed page. Drawings
+are made when feedback is, never while grading.
 
 Recording a batch: nbgrader's ``SaveAutoGrades`` and ``AssignLatePenalties`` open a new
 ``Gradebook`` (a new SQLAlchemy engine, so every statement is compiled again) per notebook.
@@ -68,8 +69,6 @@ class RecordChecks(NbGraderPreprocessor):
         result = Result.from_json(json.loads(results_file.read_text()))
         variant = Variant.from_json(json.loads(variant_file.read_text()))
         parts = {p.grade_id: p for p in result.parts}
-        drawn = _drawings(assignment, variant, result, {notebooks.grade_id(c) for c in nb.cells
-                                                         if c.cell_type == "code"})
         for cell in nb.cells:
             gid = notebooks.grade_id(cell)
             if gid == PARAMS_CELL:
@@ -81,12 +80,37 @@ class RecordChecks(NbGraderPreprocessor):
                 cell.outputs = _part_outputs(parts[gid])
             elif gid in result.figures:
                 cell.outputs = [_figure_output(result.figures[gid])]
-            cell.outputs.extend(drawn.get(gid, []))
         nb.cells.insert(0, new_markdown_cell(report_markdown(result)))
         late = deadlines.lateness(root, assignment, student, result.score,
                                   deadlines.read_stamp(layout.rebuilt_dir(assignment, student)))
         if late is not None:
             nb.cells.insert(1, new_markdown_cell(f"**Submission time.** {late.sentence()}"))
+        return nb, resources
+
+
+class AddDrawings(NbGraderPreprocessor):
+    """At feedback time (``GenerateFeedback.preprocessors``): the exercise's drawings of the
+    student's own answer, from the stored result and variant, as ``display_data`` outputs of
+    the cells they name, after the points. Grading never makes them: a drawing costs more
+    than recording (matplotlib figures, a 3D scene) and most are never looked at before the
+    due date."""
+
+    course_root = Unicode("", help="The course directory").tag(config=True)
+
+    def preprocess(self, nb: NotebookNode, resources: dict) -> tuple[NotebookNode, dict]:
+        info = resources["nbgrader"]
+        assignment, student = info["assignment"], info["student"]
+        layout = Layout(Path(self.course_root))
+        results_file = layout.results_path(assignment, student)
+        variant_file = layout.variant_path(assignment, student)
+        if not results_file.exists() or not variant_file.exists():
+            return nb, resources
+        result = Result.from_json(json.loads(results_file.read_text()))
+        variant = Variant.from_json(json.loads(variant_file.read_text()))
+        code = [c for c in nb.cells if c.cell_type == "code"]
+        drawn = _drawings(assignment, variant, result, {notebooks.grade_id(c) for c in code})
+        for cell in code:
+            cell.outputs.extend(drawn.get(notebooks.grade_id(cell), []))
         return nb, resources
 
 

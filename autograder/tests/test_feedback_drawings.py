@@ -188,11 +188,40 @@ def _notebook(ids: list[str]):
     return new_notebook(cells=cells)
 
 
-def _record(root, assignment: str, nb):
-    pp = nbgrader_ext.RecordChecks(course_root=str(root))
-    resources = {"nbgrader": {"assignment": assignment, "student": "s", "notebook": assignment,
-                              "db_url": ""}}
-    return pp.preprocess(nb, resources)[0]
+def _resources(assignment: str) -> dict:
+    return {"nbgrader": {"assignment": assignment, "student": "s", "notebook": assignment,
+                         "db_url": ""}}
+
+
+def _record(root, assignment: str, nb, *, draw: bool = True):
+    """The notebook as recorded by grading, then (``draw``) as the feedback page shows it."""
+    nb = nbgrader_ext.RecordChecks(course_root=str(root)).preprocess(nb, _resources(
+        assignment))[0]
+    if draw:
+        nb = nbgrader_ext.AddDrawings(course_root=str(root)).preprocess(nb, _resources(
+            assignment))[0]
+    return nb
+
+
+def test_grading_draws_nothing_feedback_draws(tmp_path, monkeypatch):
+    """Recording makes no drawing (the hook is never called); the feedback's preprocessor
+    does, after the points."""
+    a = "transmission"
+    parts = [PartResult(g, 0.0, 2.0, "x") for g in ("test_n_r", "test_J_2",
+                                                    "test_ddtheta_2_max")]
+    root = _course_files(tmp_path, a, {"n_r": 50.0, "J_2": 1.0, "ddtheta_2_max": 3.0}, parts)
+    module = registry.get(a).module
+    calls = []
+    real = module.feedback_drawings
+    monkeypatch.setattr(module, "feedback_drawings",
+                        lambda v, e: calls.append(1) or real(v, e))
+    nb = _record(root, a, _notebook(["test_n_r", "test_ddtheta_2_max"]), draw=False)
+    cell = next(c for c in nb.cells if notebooks.grade_id(c) == "test_ddtheta_2_max")
+    assert [o.output_type for o in cell.outputs] == ["stream", "execute_result"] and not calls
+    nb = nbgrader_ext.AddDrawings(course_root=str(root)).preprocess(nb, _resources(a))[0]
+    cell = next(c for c in nb.cells if notebooks.grade_id(c) == "test_ddtheta_2_max")
+    assert [o.output_type for o in cell.outputs] == ["stream", "execute_result",
+                                                     "display_data"] and calls == [1]
 
 
 def test_record_puts_drawing_after_the_points(tmp_path):
@@ -210,7 +239,7 @@ def test_record_puts_drawing_after_the_points(tmp_path):
     assert determine_grade(cell) == (0.0, 2.0)  # the drawing does not change the points
 
 
-def test_a_failing_drawing_never_breaks_recording(tmp_path, monkeypatch):
+def test_a_failing_drawing_never_breaks_the_feedback(tmp_path, monkeypatch):
     a = "transmission"
     parts = [PartResult("test_n_r", 2.0, 2.0, "x")]
     root = _course_files(tmp_path, a, {"n_r": 50.0}, parts)
