@@ -40,9 +40,9 @@ from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
 
 from . import registry
 from . import roster as roster_file
-from .course import Course, CourseError, check_student_id
+from .course import Course, CourseError
 from .deadlines import iso, parse_time
-from .handin import check_time, hand_in
+from .handin import check_entry, check_time, hand_in
 from .identity import notebook_owner
 from .settings import MAX_SUBMISSION_BYTES as MAX_BYTES
 from .settings import ZIP_TIMEZONE
@@ -185,15 +185,6 @@ def _store(course: Course, assignment: str, student: str, data: bytes, when: dat
                   current.id == done.version.id, done.new, done.version.id)
 
 
-def _check(course: Course, assignment: str, student: str, size: int, origin: str) -> None:
-    check_student_id(student)
-    if course.stored_variant(assignment, student) is None:
-        raise CourseError(f"{origin}: {student} is not on the roster of {assignment} "
-                          "(release it to them first)")
-    if size > MAX_BYTES:
-        raise CourseError(f"{origin}: larger than {MAX_BYTES // 1024**2} MB")
-
-
 def _signed_owner(course: Course, data: bytes) -> str | None:
     """The student the notebook's release signature names, or None (unsigned or unreadable)."""
     try:
@@ -226,7 +217,7 @@ def collect(course: Course, assignment: str, file: Path, student: str | None,
     else:
         when = datetime.now(UTC).replace(microsecond=0)
         time_from = "no --submitted-at: the time of collection"
-    _check(course, assignment, student, file.stat().st_size, str(file))
+    check_entry(course, assignment, student, file.stat().st_size, str(file))
     data = file.read_bytes()
     signed = _signed_owner(course, data)
     if signed is not None and signed != student:
@@ -278,7 +269,7 @@ def _member(course: Course, assignment: str, file: Path, zf: zipfile.ZipFile,
         return Skipped(origin, f"{origin}: not filed: its release signature says it is "
                        f"{signed}'s notebook, but its name says {named}'s")
     who = signed or named
-    _check(course, assignment, who, len(data), origin)
+    check_entry(course, assignment, who, len(data), origin)
     when, time_from = member_time(m, zone)
     if _CANVAS.match(Path(m.filename).parts[0]) and "_LATE_" in m.filename:
         time_from += "; Canvas marked it LATE"

@@ -243,8 +243,9 @@ class Course(Layout):
             from .legacy import import_legacy
             from .store import Store
 
-            self._store = Store(self.root)
-            import_legacy(self)
+            store = Store(self.root)
+            import_legacy(self, store)
+            self._store = store
         return self._store
 
     @property

@@ -383,16 +383,14 @@ def grade(
     sandbox: bool = True,
     limits: Limits | None = None,
     progress: Callable[[int], Any] | None = None,
-    versions: list[Version] | None = None,
-    owner: str | None = None,
-    after_record: AfterRecord | None = None,
 ) -> list[Result]:
     """Grade the latest versions of ``students`` (default: all who handed in) and record them.
 
-    ``versions``: grade these versions instead (the course server's leased jobs, ``owner``
-    its lease). ``jobs`` kernels run at once (default: the machine's cores). Returns the
-    results in order. Raises :class:`SandboxUnavailable` before anything runs when ``sandbox``
-    is asked for and bubblewrap does not work. Nothing one submission does stops the batch.
+    Each version is a job of the store, leased by this process (the course server's workers
+    use :func:`run_leased` and :func:`finish_leased` instead). ``jobs`` kernels run at once
+    (default: the machine's cores). Returns the results in student order. Raises
+    :class:`SandboxUnavailable` before anything runs when ``sandbox`` is asked for and
+    bubblewrap does not work. Nothing one submission does stops the batch.
     """
     from .nbgrader_ext import batch_gradebook
 
@@ -402,21 +400,17 @@ def grade(
         if not works:
             raise SandboxUnavailable(why)
     course.ensure_master(assignment)
-    owner = owner or owner_name()
-    if versions is None:
-        names = sorted(set(students)) if students is not None else submitted_students(
-            course, assignment)
-        prepared, results = _prepare_all(course, assignment, [(s, None) for s in names])
-        for job in prepared:  # a command-line grade is a job of the store like any other
-            if job.version is not None:
-                job.lease = course.store.claim(owner, version_id=job.version.id,
-                                               lease=CLI_LEASE_SECONDS)
-    else:
-        names = [v.student for v in versions]
-        prepared, results = _prepare_all(course, assignment, [(v.student, v) for v in versions])
+    owner = owner_name()
+    names = sorted(set(students)) if students is not None else submitted_students(course,
+                                                                                   assignment)
+    prepared, results = _prepare_all(course, assignment, [(s, None) for s in names])
+    for job in prepared:  # a command-line grade is a job of the store like any other
+        if job.version is not None:
+            job.lease = course.store.claim(owner, version_id=job.version.id,
+                                           lease=CLI_LEASE_SECONDS)
 
     def finish(job: Job, run: RunResult | None) -> None:
-        results[job.student] = _finish(course, assignment, job, run, owner, after_record)
+        results[job.student] = _finish(course, assignment, job, run, owner)
         if progress and job.status != Status.NOT_SUBMITTED:
             progress(1)
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime, timedelta
 
 from . import registry
-from .course import Course, CourseError
+from .course import Course, CourseError, check_student_id
 from .deadlines import iso
 from .identity import notebook_owner
 from .notebooks import autograder_metadata, other_assignment
@@ -44,6 +44,17 @@ class HandIn:
     version: Version
     new: bool
     replaces: Version | None
+
+
+def check_entry(course: Course, assignment: str, student: str, size: int,
+                origin: str) -> None:
+    """Refuse a student without a released variant, or a file over the size limit (``collect``
+    checks every member of a zip with this before it stores any)."""
+    if course.stored_variant(assignment, check_student_id(student)) is None:
+        raise Refused(f"{origin}: {student} is not on the roster of {assignment} (release it "
+                      "to them first)", 404)
+    if size > MAX_SUBMISSION_BYTES:
+        raise Refused(f"{origin}: larger than {MAX_SUBMISSION_BYTES // 1024**2} MB", 413)
 
 
 def check_time(course: Course, assignment: str, student: str, when: datetime,
@@ -102,11 +113,7 @@ def hand_in(course: Course, assignment: str, student: str, data: bytes, when: da
     check (a notebook that would be refused anyway gets that answer; the same bytes again
     replace nothing)."""
     registry.get(assignment)
-    if course.stored_variant(assignment, student) is None:
-        raise Refused(f"{origin}: {student} is not on the roster of {assignment} (release it "
-                      "to them first)", 404)
-    if len(data) > MAX_SUBMISSION_BYTES:
-        raise Refused(f"{origin}: larger than {MAX_SUBMISSION_BYTES // 1024**2} MB", 413)
+    check_entry(course, assignment, student, len(data), origin)
     check_time(course, assignment, student, when, origin)
     check_owner(course, assignment, student, data, origin, strict=strict)
     before = course.store.current(assignment, student)

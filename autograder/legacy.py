@@ -16,13 +16,14 @@ from .deadlines import parse_time, read_stamp
 
 if TYPE_CHECKING:
     from .course import Course
+    from .store import Store
 
 _DONE = "legacy_import"
 
 
-def import_legacy(course: Course) -> int:
-    """Import the course's pre-store hand-ins (once); how many versions were added."""
-    store = course._store
+def import_legacy(course: Course, store: Store) -> int:
+    """Import the course's pre-store hand-ins into its ``store`` (once; called as the store
+    is opened, so ``course.store`` is not used here); how many versions were added."""
     if store.meta(_DONE) is not None:
         return 0
     added = 0

@@ -52,6 +52,16 @@ from .results import Result
 from .settings import MAX_DRAWINGS_CHARS
 
 
+def _stored(layout: Layout, assignment: str, student: str) -> tuple[Result, Variant] | None:
+    """The stored result and variant of (assignment, student), or None if either is missing."""
+    results_file = layout.results_path(assignment, student)
+    variant_file = layout.variant_path(assignment, student)
+    if not results_file.exists() or not variant_file.exists():
+        return None
+    return (Result.from_json(json.loads(results_file.read_text())),
+            Variant.from_json(json.loads(variant_file.read_text())))
+
+
 class RecordChecks(NbGraderPreprocessor):
     """Write the stored check results of (assignment, student) into the notebook."""
 
@@ -62,12 +72,10 @@ class RecordChecks(NbGraderPreprocessor):
         assignment, student = info["assignment"], info["student"]
         root = Path(self.course_root)
         layout = Layout(root)
-        results_file = layout.results_path(assignment, student)
-        variant_file = layout.variant_path(assignment, student)
-        if not results_file.exists() or not variant_file.exists():
+        stored = _stored(layout, assignment, student)
+        if stored is None:
             raise ValueError(f"no check results for {student}/{assignment}: run grade first")
-        result = Result.from_json(json.loads(results_file.read_text()))
-        variant = Variant.from_json(json.loads(variant_file.read_text()))
+        result, variant = stored
         parts = {p.grade_id: p for p in result.parts}
         for cell in nb.cells:
             gid = notebooks.grade_id(cell)
@@ -100,13 +108,10 @@ class AddDrawings(NbGraderPreprocessor):
     def preprocess(self, nb: NotebookNode, resources: dict) -> tuple[NotebookNode, dict]:
         info = resources["nbgrader"]
         assignment, student = info["assignment"], info["student"]
-        layout = Layout(Path(self.course_root))
-        results_file = layout.results_path(assignment, student)
-        variant_file = layout.variant_path(assignment, student)
-        if not results_file.exists() or not variant_file.exists():
+        stored = _stored(Layout(Path(self.course_root)), assignment, student)
+        if stored is None:
             return nb, resources
-        result = Result.from_json(json.loads(results_file.read_text()))
-        variant = Variant.from_json(json.loads(variant_file.read_text()))
+        result, variant = stored
         code = [c for c in nb.cells if c.cell_type == "code"]
         drawn = _drawings(assignment, variant, result, {notebooks.grade_id(c) for c in code})
         for cell in code:

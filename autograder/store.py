@@ -429,15 +429,14 @@ class Store:
                            "NULL, attempts = attempts - ?, error = ? WHERE id = ?",
                            (undo, error or row["error"], job_id))
 
-    def requeue_stale(self, live_owners: set[str] | None = None) -> int:
+    def requeue_stale(self) -> int:
         """Jobs left ``running`` by a process that is gone (a ``kill -9``): queued again, or
-        ``error`` after :data:`MAX_ATTEMPTS`. ``live_owners``: leases to keep."""
-        keep = live_owners or set()
+        ``error`` after :data:`MAX_ATTEMPTS`."""
         with self.transaction() as db:
             rows = db.execute("SELECT * FROM jobs WHERE state = 'running'").fetchall()
             n = 0
             for row in rows:
-                if row["lease_owner"] in keep or _owner_alive(row["lease_owner"]):
+                if _owner_alive(row["lease_owner"]):
                     continue
                 why = "the grader stopped while grading this version"
                 if row["attempts"] >= MAX_ATTEMPTS:
@@ -498,11 +497,6 @@ class Store:
         rows = self.query("SELECT * FROM results WHERE version_id = ? ORDER BY id DESC "
                           "LIMIT 1", (version_id,))
         return _result(rows[0]) if rows else None
-
-    def results(self, version_id: int) -> list[StoredResult]:
-        rows = self.query("SELECT * FROM results WHERE version_id = ? ORDER BY id",
-                          (version_id,))
-        return [_result(r) for r in rows]
 
     def set_feedback(self, job_id: int, path: str) -> None:
         with self.transaction() as db:
@@ -581,9 +575,9 @@ _START = f"{time.time():.6f}"
 
 
 def _owner_alive(owner: str | None) -> bool:
-    """Whether the process named by a lease owner still runs (same host, pid alive, and the
-    same process: a reused pid has another start time, so it counts as gone only when the
-    owner is this process's own name with another start)."""
+    """Whether the process named by a lease owner may still run: a pid of this host that is
+    alive (another process may have reused it: that lease then waits for its expiry), or this
+    very process when the start time matches; another host's lease is left to expire."""
     if not owner:
         return False
     host, _, rest = owner.partition(":")

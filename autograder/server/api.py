@@ -31,7 +31,7 @@ def submission(request: Request) -> Response:
 async def hand_in(request: Request) -> Response:
     who = student(request)
     name = own_assignment(request, who)
-    done, _ = await receive(request, server(request), who, name, "api")
+    done = await receive(request, server(request), who, name, "api")
     body = {"id": done.version.id, "sha256": done.version.sha256,
             "received_at": done.version.received_at,
             "submitted_at": done.version.submitted_at,

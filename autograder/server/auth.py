@@ -65,3 +65,13 @@ def csrf_ok(request: Request, sent: str | None) -> bool:
     expected = request.session.get("csrf")
     return isinstance(expected, str) and isinstance(sent, str) and hmac.compare_digest(
         expected, sent)
+
+
+async def checked_form(request: Request) -> dict[str, str]:
+    """A small form's text fields, once its CSRF token is checked (403 otherwise)."""
+    from .app import Problem
+
+    form = await request.form(max_files=0, max_fields=8)
+    if not csrf_ok(request, form.get("csrf")):
+        raise Problem(403, "This form has expired: reload the page and try again.")
+    return {k: v for k, v in form.items() if isinstance(v, str)}

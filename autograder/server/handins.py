@@ -94,6 +94,7 @@ def _store(srv: Server, who: Identity, assignment: str, data: bytes, filename: s
         _attempt(course, who.student, assignment, f"refused: {exc}")
         raise Problem(exc.status, str(exc)) from None
     except StoreFull as exc:
+        log.error("a hand-in of %s by %s was refused: %s", assignment, who.student, exc)
         _attempt(course, who.student, assignment, "disk full")
         raise Problem(507, f"{exc}. Try again later; your instructor has been told by the "
                       "server's log.") from None
@@ -103,7 +104,7 @@ def _store(srv: Server, who: Identity, assignment: str, data: bytes, filename: s
 
 
 async def receive(request: Request, srv: Server, who: Identity, assignment: str, via: str,
-                  confirmed: bool | None = None) -> tuple[HandIn, dict[str, str]]:
+                  confirmed: bool | None = None) -> HandIn:
     """Read and store one hand-in of ``who`` (a :class:`Problem` when refused)."""
     if srv.draining:
         raise Problem(503, "The server is restarting: hand in again in a minute.",
@@ -115,5 +116,5 @@ async def receive(request: Request, srv: Server, who: Identity, assignment: str,
         raise Problem(403, "This form has expired: reload your page and hand in again.")
     if confirmed is not None:
         confirmed = fields.get("replace") == "yes"
-    done = await run_in_threadpool(_store, srv, who, assignment, data, filename, via, confirmed)
-    return done, fields
+    return await run_in_threadpool(_store, srv, who, assignment, data, filename, via,
+                                   confirmed)

@@ -149,17 +149,10 @@ def student_page(request: Request) -> Response:
                                              "csrf": auth.csrf_token(request)})
 
 
-async def _form(request: Request) -> dict[str, str]:
-    form = await request.form(max_files=0, max_fields=8)
-    if not auth.csrf_ok(request, form.get("csrf")):
-        raise Problem(403, "This form has expired: reload the page and try again.")
-    return {k: v for k, v in form.items() if isinstance(v, str)}
-
-
 async def extend(request: Request) -> Response:
     instructor(request)
     name = _assignment(request)
-    fields = await _form(request)
+    fields = await auth.checked_form(request)
     course = server(request).course
     try:
         student = check_student_id(fields.get("student", ""))
@@ -172,7 +165,7 @@ async def extend(request: Request) -> Response:
 
 async def regrade(request: Request) -> Response:
     instructor(request)
-    fields = await _form(request)
+    fields = await auth.checked_form(request)
     version = own_version(request, instructor(request))
     await run_in_threadpool(server(request).course.store.enqueue, version.id)
     server(request).workers.wake()

@@ -8,7 +8,6 @@ answers 404, exactly as an id that does not exist.
 
 from __future__ import annotations
 
-from starlette.concurrency import run_in_threadpool
 from starlette.requests import Request
 from starlette.responses import FileResponse, RedirectResponse, Response
 from starlette.routing import Route
@@ -149,7 +148,7 @@ async def hand_in(request: Request) -> Response:
     who = student(request)
     name = own_assignment(request, who)
     srv = server(request)
-    done, _ = await receive(request, srv, who, name, "web", confirmed=False)
+    done = await receive(request, srv, who, name, "web", confirmed=False)
     version = done.version
     if done.new:
         text = (f"{name}: handed in at {version.submitted_at}; it is queued for grading.")
@@ -160,15 +159,9 @@ async def hand_in(request: Request) -> Response:
     return RedirectResponse("/", status_code=303)
 
 
-async def _csrf_then(request: Request, action) -> Response:
-    form = await request.form(max_files=0, max_fields=8)
-    if not auth.csrf_ok(request, form.get("csrf")):
-        raise Problem(403, "This form has expired: reload the page and try again.")
-    return await run_in_threadpool(action, request, dict(form))
-
-
 async def logout_post(request: Request) -> Response:
-    return await _csrf_then(request, lambda r, f: logout(r))
+    await auth.checked_form(request)
+    return logout(request)
 
 
 def routes() -> list[Route]:

@@ -47,7 +47,6 @@ class Workers:
         self._recorder: threading.Thread | None = None
         # What the kernel slots ran, waiting for the recorder (at most one each: backpressure).
         self._recording: queue.Queue = queue.Queue(maxsize=max(1, self.count))
-        self.graded = 0
 
     # ------------------------------------------------------------------ life
     def start(self) -> None:
@@ -94,11 +93,6 @@ class Workers:
             self._gradebook = None
         return len(left)
 
-    @property
-    def busy(self) -> int:
-        with self._lock:
-            return len(self._running)
-
     # ------------------------------------------------------------------ threads
     def _loop(self) -> None:
         """A kernel slot: lease a job, run it, hand it to the recorder, lease the next (as
@@ -129,7 +123,6 @@ class Workers:
             try:
                 grading.finish_leased(self.course, graded, run, self.owner,
                                       after_record=self._feedback)
-                self.graded += 1
             except Exception as exc:  # noqa: BLE001 - a grader failure: the job goes back
                 self._failed(job, exc)
             else:
