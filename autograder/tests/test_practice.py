@@ -311,11 +311,24 @@ def test_a_practice_set_handed_in_is_graded_on_the_students_numbers_and_said_so(
 
     course = Course(tmp_path / "course")
     own = practice_variant("transmission", 1)
-    # Follow-through credits J_2 = J_m n_r^2 for the student's own J_m: a typed practice J_2
-    # is right for bob's typed n_r when his J_m is the practice set's (1 draw in 46), so bob
-    # is the first id whose motor differs (the course seed is random).
+    # Typed practice numbers can still earn points for bob by chance: one of his own answers
+    # within tolerance of the practice key's (about 1 course seed in 100), or follow-through,
+    # which credits b) J_2 = J_m n_r^2 and c) tau_m / (2 J_m n_r) for his own J_m and tau_m at
+    # his typed n_r (his J_m equal to the practice set's: 1 in 40). The course seed is random,
+    # so bob is the first id far (5 %) from all of these.
+    mine = own.params
+
+    def far(a: float, b: float) -> bool:
+        return abs(a / b - 1) > 0.05
+
+    def unlike(v) -> bool:
+        p = v.params
+        return (p["J_m"] != mine["J_m"]
+                and far(p["tau_m"] / p["J_m"], mine["tau_m"] / mine["J_m"])
+                and all(far(v.answers[k], own.answers[k]) for k in own.answers))
+
     bob = next(s for s in (f"bob{i}" for i in range(100))
-               if course.variant("transmission", s)[0].params["J_m"] != own.params["J_m"])
+               if unlike(course.variant("transmission", s)[0]))
     course.release("transmission", ["ann", bob, "cy"])
     practice = notebooks.read(SITE_SETS[[p.name for p in SITE_SETS].index(
         "transmission-practice-1.ipynb")])
