@@ -202,10 +202,17 @@ class Plan:
 
 @dataclass(frozen=True)
 class Verdict:
-    """What a check says: the fraction of the part's points earned, and one sentence."""
+    """What a check says: the fraction of the part's points earned, one sentence, and a hint.
+
+    ``message`` may name expected values (the full feedback, after the due date); ``hint``
+    says what is wrong and why with nothing of the key in it: no expected value, no value
+    computed from the key, no hidden probe (the feedback before the due date, when the course's
+    policy is ``hints``). The student's own values may appear in both. Empty: no hint.
+    """
 
     fraction: float
     message: str
+    hint: str = ""
 
 
 @dataclass
@@ -216,14 +223,16 @@ class PartResult:
     points: float
     max_points: float
     message: str
+    hint: str = ""  # the Verdict's hint: nothing of the key (see Verdict)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> PartResult:
+        """Read back; results stored before hints existed have none."""
         return cls(str(data["grade_id"]), float(data["points"]), float(data["max_points"]),
-                   str(data["message"]))
+                   str(data["message"]), str(data.get("hint", "")))
 
 
 @dataclass(frozen=True)

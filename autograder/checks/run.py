@@ -86,7 +86,7 @@ def run_checks(checks: Iterable[Callable], answers: Answers) -> list[PartResult]
         fraction = float(verdict.fraction)
         fraction = min(max(fraction, 0.0), 1.0) if math.isfinite(fraction) else 0.0
         results.append(PartResult(part.grade_id, round(fraction * part.points, 6), part.points,
-                                  verdict.message))
+                                  verdict.message, str(verdict.hint or "")))
     return results
 
 
