@@ -22,16 +22,26 @@ def _cli(capsys, *args) -> tuple[int, str, str]:
     return code, out, err
 
 
+def _closed_pipe(tmp_path, *args) -> None:
+    proc = subprocess.Popen([sys.executable, "-m", "autograder", "--course",
+                             str(tmp_path / "c"), *args], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # before the command writes anything
+    err = proc.stderr.read().decode()
+    assert proc.wait() == cli.BROKEN_PIPE_STATUS
+    assert err == "", err
+
+
 def test_a_closed_pipe_ends_quietly(tmp_path):
-    """``variant ... --json | head`` : the reader closes early; no 'Broken pipe' error."""
-    for args in (["variant", "transmission", "--student", "s", "--json"], ["assignments"]):
-        proc = subprocess.Popen([sys.executable, "-m", "autograder", "--course",
-                                 str(tmp_path / "c"), *args], cwd=ROOT,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        proc.stdout.close()  # before the command writes anything
-        err = proc.stderr.read().decode()
-        assert proc.wait() == cli.BROKEN_PIPE_STATUS
-        assert err == "", err
+    """``assignments | head``: the reader closes early; no 'Broken pipe' error (a light
+    command: one cold start of well under a second, so the fast tier keeps it)."""
+    _closed_pipe(tmp_path, "assignments")
+
+
+@pytest.mark.slow  # two cold starts of a command that imports the solvers (seconds each)
+def test_a_closed_pipe_after_a_heavy_command_ends_quietly(tmp_path):
+    """``variant ... --json | head``, and the same with the pipe open: all of it."""
+    _closed_pipe(tmp_path, "variant", "transmission", "--student", "s", "--json")
     done = subprocess.run([sys.executable, "-m", "autograder", "--course", str(tmp_path / "c"),
                            "variant", "transmission", "--student", "s", "--json"], cwd=ROOT,
                           capture_output=True, text=True)

@@ -46,6 +46,7 @@ def test_exam_numbers():
     assert sols[0][:3] == pytest.approx([1.6061, 2.0, 5.1061], abs=1e-4)
 
 
+@pytest.mark.slow  # 800 variants, 11 s: the generators' rejection is drawn, so it needs many
 def test_bad_variants_are_rejected():
     holes = set()
     for i in range(N):
