@@ -11,6 +11,8 @@ kernel there), so a copied exercise folder checks itself with no edit.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -44,8 +46,25 @@ def check(grade_id: str, namespace: dict[str, Any]) -> str:
     params = {name: plain(namespace[name]) for name in exercise.params}
     variant = Variant(exercise.name, "source", exercise.version, params,
                       answer_key(exercise.name, params))
-    p = plan(variant, np.random.default_rng())
+    seed = probe_seed()
+    p = plan(variant, np.random.default_rng(seed))
     result = next(r for r in judge(exercise.checks, variant, p, namespace)
                   if r.grade_id == grade_id)
-    assert result.points == result.max_points, result.message
+    assert result.points == result.max_points, (
+        f"{result.message} (probes drawn with seed {seed}: TEST_SEED={seed} draws them again)")
     return result.message
+
+
+def probe_seed(environ: Mapping[str, str] = os.environ) -> int:
+    """The seed of the hidden probes: ``TEST_SEED`` when set (a failure replays), else fresh.
+
+    Fresh probes each run are the point of a self-check (every run tries other inputs); the
+    seed is named in a failure so that run can be replayed.
+
+    >>> probe_seed({"TEST_SEED": "42"})
+    42
+    >>> probe_seed({}) == probe_seed({})
+    False
+    """
+    given = environ.get("TEST_SEED", "").strip()
+    return int(given) if given else int(np.random.SeedSequence().entropy % 2**32)

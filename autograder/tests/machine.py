@@ -22,6 +22,8 @@ import pytest
 #: seed a test makes): ``TEST_SEED=N`` replays a run with the same tests selected; a failed
 #: test says which N.
 TEST_SEED = int(os.environ.get("TEST_SEED") or secrets.randbits(32))
+#: Kept in the environment: the instructor self-check reads it in-process and in kernels.
+os.environ["TEST_SEED"] = str(TEST_SEED)
 _RUN_FOLDER = re.compile(r"/pytest-\d+/")
 
 
@@ -51,7 +53,7 @@ def pytest_runtest_makereport(item, call):
     report = outcome.get_result()
     if report.failed:
         report.sections.append(("random inputs", f"replay with TEST_SEED={TEST_SEED} (course "
-                                "seeds and the rng fixture's draws)"))
+                                "seeds, the rng fixture's draws and the self-check's probes)"))
 
 CHROMIUM_ARGS = [
     "--headless",

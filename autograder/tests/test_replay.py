@@ -32,3 +32,26 @@ def test_outside_the_suite_a_course_seed_is_random():
     assert machine.random_course_seed is not None  # the tool's own, replaced at configure
     seeds = {machine.random_course_seed(Path("/x")) for _ in range(3)}
     assert len(seeds) == 3
+
+
+def test_the_self_checks_probes_come_from_test_seed(monkeypatch):
+    """The instructor self-check draws its hidden probes from ``TEST_SEED`` in the suite, and a
+    failure names the seed; outside the suite (no TEST_SEED) each run draws fresh ones."""
+    import os
+
+    import pytest
+
+    from autograder import registry
+    from autograder.checks import selfcheck
+
+    assert os.environ["TEST_SEED"] == str(TEST_SEED)  # exported for kernels and the check
+    assert selfcheck.probe_seed() == TEST_SEED
+    monkeypatch.setenv("TEST_SEED", "7")
+    exercise = registry.get("transmission")  # any exercise: the self-check is the engine's
+    monkeypatch.chdir(exercise.folder)
+    part = exercise.parts[0].grade_id
+    namespace = {name: 1.0 for name in exercise.params}  # wrong numbers, no answers
+    with pytest.raises(AssertionError, match="TEST_SEED=7 draws them again"):
+        selfcheck.check(part, namespace)
+    monkeypatch.delenv("TEST_SEED")
+    assert selfcheck.probe_seed() != selfcheck.probe_seed()
