@@ -346,6 +346,71 @@ def as_vector(name: str, value: Any, length: int) -> list[float]:
     return [as_number(f"{name}[{i}]", v) for i, v in enumerate(value)]
 
 
+def is_real(value: Any) -> bool:
+    """Whether an exported value is a finite real number (an int or a float, not a bool): the
+    one test of a number the checks (and the feedback drawings) apply to plain exported data.
+
+    >>> is_real(2), is_real(2.5), is_real(True), is_real(float("nan")), is_real("2")
+    (True, True, False, False, False)
+    """
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def is_vectors(value: Any, length: int) -> bool:
+    """Whether an exported value is a list of lists of ``length`` finite real numbers each (an
+    empty list is one).
+
+    >>> is_vectors([[1, 2.0]], 2), is_vectors([[1, True]], 2), is_vectors([[1]], 2)
+    (True, False, False)
+    """
+    return isinstance(value, list) and all(
+        isinstance(v, list) and len(v) == length and all(is_real(x) for x in v) for v in value)
+
+
+def is_close(got: float, want: float, *, rtol: float = 0.0, atol: float = 0.0,
+             period: float | None = None) -> bool:
+    """Whether a number is right within a relative or an absolute tolerance (either suffices),
+    optionally modulo ``period`` (angles: 2*pi, or 360 for degrees).
+
+    PrairieLearn's ``is_correct_scalar_ra(a_sub, a_tru, rtol, atol)`` is the model
+    (apps/prairielearn/python/prairielearn/grading_utils.py, ``np.allclose``); here the
+    relative error is :func:`relative_error`'s (absolute when ``want`` is 0), as the checks
+    have always judged, and the two tolerances are alternatives rather than a sum.
+
+    >>> is_close(107.38, 107.4153, rtol=5e-3), is_close(0.0004, 0.0, atol=1e-3)
+    (True, True)
+    >>> is_close(-3.1415, 3.1415, atol=1e-3, period=2 * math.pi), is_close(1.0, 1.1, rtol=0.05)
+    (True, False)
+    """
+    diff = got - want
+    if period is not None:
+        diff = (diff + period / 2) % period - period / 2
+    return abs(diff) <= atol or (rtol > 0 and relative_error(want + diff, want) <= rtol)
+
+
+def all_close(got: list[float], want: list[float], **tolerance: Any) -> bool:
+    """Whether two vectors have the same length and every entry :func:`is_close`.
+
+    >>> all_close([1.0, 2.0], [1.0, 2.001], atol=1e-2), all_close([1.0], [1.0, 2.0], atol=1)
+    (True, False)
+    """
+    return len(got) == len(want) and all(is_close(g, w, **tolerance)
+                                         for g, w in zip(got, want, strict=True))
+
+
+def unusable(name: str, why: Any) -> Verdict:
+    """The verdict on an answer that cannot be judged (missing, of the wrong type, not
+    finite): no points, and the reason, which is the student's own (``hint`` too).
+
+    >>> v = unusable("n_r", Unreadable("n_r should be a number, got a str"))
+    >>> v.fraction, v.message == v.hint, v.hint
+    (0.0, True, 'n_r: no usable answer (n_r should be a number, got a str).')
+    """
+    sentence = f"{name}: no usable answer ({why})."
+    return Verdict(0.0, sentence, sentence)
+
+
 def relative_error(value: float, expected: float) -> float:
     """``|value - expected| / |expected|`` (absolute when expected is 0).
 

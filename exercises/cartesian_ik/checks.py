@@ -8,12 +8,11 @@ self-check.
 
 from __future__ import annotations
 
-import math
-from typing import Any
+import math  # noqa: F401 - the doctests use it
 
 import numpy as np
 
-from autograder.protocol import Answers, Verdict, check, redact
+from autograder.protocol import Answers, Verdict, check, is_vectors, redact, unusable
 from autograder.settings import COMPUTED_TOL, TYPED_TOL
 from solutions.cartesian_robot import forward_kinematics
 from solutions.transforms import angle_distance
@@ -58,21 +57,12 @@ def reaches(q: list[float], p: list[float], R: list[list[float]], d_tcp: float, 
                 and np.allclose(T[:3, :3], R, rtol=0, atol=tol))
 
 
-def _is_vectors(value: Any) -> bool:
-    return isinstance(value, list) and all(
-        isinstance(s, list) and len(s) == 6
-        and all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-                for v in s)
-        for s in value
-    )
-
-
 @check("test_ik_regular", points=5.0, title="a) ik() on regular poses: both solutions")
 def ik_regular(answers: Answers) -> Verdict:
     got = answers.exported.get("ik_regular")
     if not isinstance(got, list) or len(got) != REGULAR_POSES:
         return Verdict(0.0, f"ik: {answers.probe_error('ik_regular', 'ik could not be called')}.")
-    ok = sum(_is_vectors(g) and same_set(g, e, COMPUTED_TOL)
+    ok = sum(is_vectors(g, 6) and same_set(g, e, COMPUTED_TOL)
              for g, e in zip(got, answers.private["expected"], strict=True))
     crashed = next((g for g in got if isinstance(g, str)), None)
     note = f" (e.g. {redact(crashed)})" if crashed and ok < REGULAR_POSES else ""
@@ -86,7 +76,7 @@ def ik_singular(answers: Answers) -> Verdict:
     if not isinstance(got, list) or len(got) != SINGULAR_POSES:
         why = answers.probe_error("ik_singular", "ik could not be called")
         return Verdict(0.0, f"ik at a singularity: {why}.")
-    ok = sum(bool(_is_vectors(g) and g and all(
+    ok = sum(bool(is_vectors(g, 6) and g and all(
         reaches(s, c["p"], c["R"], c["d_tcp"], COMPUTED_TOL) for s in g))
         for g, c in zip(got, answers.private["singular"], strict=True))
     return Verdict(ok / SINGULAR_POSES, f"ik at the wrist singularity: valid solutions on {ok} "
@@ -99,9 +89,9 @@ def own_pose(answers: Answers) -> Verdict:
     """Each solution found earns an equal share; each wrong extra one takes half a share off."""
     sols = answers.exported.get("solutions")
     expected = answers.key["solutions"]
-    if not _is_vectors(sols):
+    if not is_vectors(sols, 6):
         why = answers.errors.get("solutions", "solutions should be a list of 6-vectors")
-        return Verdict(0.0, f"solutions: no usable answer ({why}).")
+        return unusable("solutions", why)
     found = sum(any(same_solution(s, e, TYPED_TOL) for s in sols) for e in expected)
     extra = sum(not any(same_solution(s, e, TYPED_TOL) for e in expected) for s in sols)
     msg = f"solutions: {found} of {len(expected)} solutions found"

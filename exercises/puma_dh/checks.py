@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from autograder.checks.expressions import BadExpression, evaluate, names_in
-from autograder.protocol import Answers, Unreadable, Verdict, check
+from autograder.protocol import Answers, Unreadable, Verdict, check, unusable
 from autograder.settings import TRANSFORM_TOL, TYPED_TOL
 from solutions import dh
 from solutions.transforms import angle_distance
@@ -97,7 +97,7 @@ def verdict(answers: Answers) -> Verdict:
     try:
         got = answers.boolean("dh_ok")
     except Unreadable as exc:
-        return Verdict(0.0, f"dh_ok: no usable answer ({exc}).")
+        return unusable("dh_ok", exc)
     right, error = answers.key["dh_ok"], answers.key["dh_error"]
     if got != right:
         truth = ("follows the DH convention" if right else
@@ -118,7 +118,7 @@ def table(answers: Answers) -> Verdict:
     rows = _rows(answers)
     if rows is None:
         why = answers.errors.get("dh") or "dh should be a list of 6 rows"
-        return Verdict(0.0, f"dh: no usable answer ({why}).")
+        return unusable("dh", why)
     notes = []
     for i, (row, reference) in enumerate(zip(rows, answers.key["dh"], strict=True), start=1):
         reason = check_row(i, row, reference, answers.private)
@@ -133,7 +133,7 @@ def joint_values(answers: Answers) -> Verdict:
     try:
         q = answers.vector("q", 6)
     except Unreadable as exc:
-        return Verdict(0.0, f"q: no usable answer ({exc}).")
+        return unusable("q", exc)
     rows = _rows(answers) or [None] * 6
     wrong = []
     # The joint values of the student's own drawing (its DH angles), not the exam's.

@@ -7,10 +7,18 @@ self-check: it imports the protocol and the transmission formulas, never the var
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-from autograder.protocol import Answers, Unreadable, Verdict, check, fmt, relative_error
+from autograder.protocol import (
+    Answers,
+    Unreadable,
+    Verdict,
+    check,
+    fmt,
+    is_close,
+    relative_error,
+    unusable,
+)
 from autograder.settings import REL_TOL
 from solutions import transmission
 
@@ -21,7 +29,7 @@ def _own_n_r(answers: Answers) -> float | None:
         n_r = answers.number("n_r")
     except Unreadable:
         return None
-    return n_r if n_r > 0 and math.isfinite(n_r) else None
+    return n_r if n_r > 0 else None
 
 
 def _judge(answers: Answers, name: str, carried: Any = None) -> Verdict:
@@ -29,16 +37,15 @@ def _judge(answers: Answers, name: str, carried: Any = None) -> Verdict:
     try:
         value = answers.number(name)
     except Unreadable as exc:
-        return Verdict(0.0, f"{name}: no usable answer ({exc}).")
+        return unusable(name, exc)
     expected = answers.key[name]
-    err = relative_error(value, expected)
-    if err <= REL_TOL:
+    if is_close(value, expected, rtol=REL_TOL):
         return Verdict(1.0, f"{name} = {fmt(value)}: right.")
     own = _own_n_r(answers) if carried else None
-    if own is not None and relative_error(value, float(carried(own))) <= REL_TOL:
+    if own is not None and is_close(value, float(carried(own)), rtol=REL_TOL):
         return Verdict(1.0, f"{name} = {fmt(value)}: right for your n_r (follow-through credit).")
     return Verdict(0.0, f"{name} = {fmt(value)}: wrong, expected {fmt(expected)} "
-                        f"(off by {100 * err:.3g} %).")
+                        f"(off by {100 * relative_error(value, expected):.3g} %).")
 
 
 @check("test_n_r", points=2.0, title="a) reduction ratio n_r")

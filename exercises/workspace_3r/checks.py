@@ -7,7 +7,7 @@ for their self-check.
 
 from __future__ import annotations
 
-from autograder.protocol import Answers, Unreadable, Verdict, check, fmt, redact, relative_error
+from autograder.protocol import Answers, Unreadable, Verdict, check, fmt, is_close, redact, unusable
 from autograder.settings import LENGTH_TOL, REL_TOL
 
 
@@ -15,9 +15,9 @@ def _radius(answers: Answers, name: str) -> Verdict:
     try:
         value = answers.number(name)
     except Unreadable as exc:
-        return Verdict(0.0, f"{name}: no usable answer ({exc}).")
+        return unusable(name, exc)
     expected = answers.key[name]
-    if abs(value - expected) <= LENGTH_TOL or relative_error(value, expected) <= REL_TOL:
+    if is_close(value, expected, rtol=REL_TOL, atol=LENGTH_TOL):
         return Verdict(1.0, f"{name} = {fmt(value)} m: right.")
     return Verdict(0.0, f"{name} = {fmt(value)} m: wrong, expected {fmt(expected)} m.")
 
@@ -37,7 +37,7 @@ def hole(answers: Answers) -> Verdict:
     try:
         got = answers.boolean("hole")
     except Unreadable as exc:
-        return Verdict(0.0, f"hole: no usable answer ({exc}).")
+        return unusable("hole", exc)
     right = got == answers.key["hole"]
     return Verdict(float(right), f"hole = {got}: {'right' if right else 'wrong'}.")
 
