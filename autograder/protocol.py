@@ -77,7 +77,7 @@ Optional:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -409,6 +409,71 @@ def unusable(name: str, why: Any) -> Verdict:
     """
     sentence = f"{name}: no usable answer ({why})."
     return Verdict(0.0, sentence, sentence)
+
+
+@dataclass(frozen=True)
+class Mistake:
+    """A usual slip, declared as data in an exercise's ``checks.py`` (its ``MISTAKES``).
+
+    Parameters
+    ----------
+    name
+        The exported answer it concerns (``"J_2"``).
+    value
+        The answer the slip produces for a variant (a function of its params and key): what a
+        student who makes it types. May raise or return None where the slip has no value.
+    why
+        One sentence saying what went wrong and why, naming no value of the key: it is shown
+        in the message and in the hint.
+    """
+
+    name: str
+    value: Callable[[Variant], Any]
+    why: str
+
+
+def find_mistake(mistakes: Iterable[Mistake], name: str, got: Any, cases: Iterable[Variant],
+                 same: Callable[[Any, Any], bool]) -> Mistake | None:
+    """The first of ``mistakes`` about ``name`` whose value, for one of ``cases``, is ``got``
+    by ``same`` (the reader and tolerance the right answer is judged with); None otherwise.
+
+    The checks ask only about a wrong answer, so a slip whose value is also the right answer
+    for a variant never names itself there. ``cases`` are the variant and, where the check
+    gives follow-through credit or calls a function on hidden inputs, the same variant with
+    the student's own earlier answers or a hidden case in its params and key.
+
+    >>> twice = Mistake("x", lambda v: 2 * v.answers["x"], "x is counted twice.")
+    >>> v = Variant("a", "s", 1, {}, {"x": 3.0})
+    >>> find_mistake([twice], "x", 6.001, [v], lambda g, w: is_close(g, w, rtol=1e-3)).why
+    'x is counted twice.'
+    >>> find_mistake([twice], "x", 7.0, [v], lambda g, w: is_close(g, w, rtol=1e-3)) is None
+    True
+    """
+    cases = list(cases)
+    for mistake in mistakes:
+        if mistake.name != name:
+            continue
+        for case in cases:
+            try:
+                slip = mistake.value(case)
+                if slip is not None and same(got, slip):
+                    return mistake
+            except (ArithmeticError, ValueError, TypeError, KeyError, IndexError):
+                continue  # the slip has no value for this case (a division by zero, ...)
+    return None
+
+
+def wrong(fraction: float, message: str, hint: str, mistake: Mistake | None = None) -> Verdict:
+    """A verdict on a wrong answer: ``message`` (may name the key), ``hint`` (must not), each
+    followed by the sentence of the slip it matches, if any.
+
+    >>> wrong(0.0, "x = 6: wrong, expected 3.", "x = 6: wrong.",
+    ...       Mistake("x", lambda v: 6, "x is counted twice.")).hint
+    'x = 6: wrong. x is counted twice.'
+    """
+    if mistake is not None:
+        message, hint = f"{message} {mistake.why}", f"{hint} {mistake.why}"
+    return Verdict(fraction, message, hint)
 
 
 def relative_error(value: float, expected: float) -> float:

@@ -244,4 +244,6 @@ def test_a_dh_theta_that_is_not_q_plus_a_constant_is_wrong(theta, rng):
     table = [row[:] for row in REFERENCE_DH]
     table[1][3] = theta
     got = _grade(v, {"dh": table, "q": v.params["q_shown"]}, rng=rng)["test_dh"]
-    assert got.points == 2.5 and "row 2 is wrong: theta must be q2 plus a constant" in got.message
+    # -q2 is named as a joint turning the wrong way, q2*q2 and 2*q2 as not q2 plus a constant
+    assert got.points == 2.5 and "row 2 is wrong: theta" in got.message
+    assert "q2 plus a constant" in got.message and "q2 plus a constant" in got.hint

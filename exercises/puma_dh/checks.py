@@ -3,9 +3,13 @@
 A DH row is right when it gives the reference link transform for the plan's random joint
 values and link dimensions (a constant offset in theta allowed); the joint values are read
 through the student's own theta entries and compared with the key's, those of the student's
-own drawing. The verdict is compared with the key's judgement.
-Practice notebooks carry this module for their self-check: it needs the DH transform and the
-expression reader, never the judge of a drawing.
+own drawing. The verdict is compared with the key's judgement. A wrong row is told which of
+its entries are wrong and how (:func:`describe_row`: swapped, sign, offset, degrees), and
+:data:`MISTAKES` are the usual slips of a whole table or of q (the chapter's common-mistakes
+box), each judged with the reader of the right answer.
+Practice notebooks carry this module for their self-check: it needs the DH transform, the
+expression reader and the drawing's choices (to know the exam's table), never the judge of a
+drawing.
 """
 
 from __future__ import annotations
@@ -16,10 +20,28 @@ from typing import Any
 import numpy as np
 
 from autograder.checks.expressions import BadExpression, evaluate, names_in
-from autograder.protocol import Answers, Unreadable, Verdict, check, unusable
+from autograder.protocol import (
+    Answers,
+    Mistake,
+    Unreadable,
+    Variant,
+    Verdict,
+    check,
+    find_mistake,
+    is_close,
+    unusable,
+    wrong,
+)
 from autograder.settings import TRANSFORM_TOL, TYPED_TOL
 from solutions import dh
 from solutions.transforms import angle_distance
+
+from . import choices
+
+#: The reason :func:`check_row` gives for a row of the right shape with other frames.
+DIFFERENT = "it gives a different link transform"
+#: The entries of a row, in the order of the table's columns.
+ENTRIES = ("alpha", "a", "d", "theta")
 
 
 def _values(joint: int, q: float, dims: dict[str, float]) -> dict[str, float]:
@@ -68,11 +90,145 @@ def check_row(joint: int, row: Any, reference: list[str], private: dict) -> str 
         offset = evaluate(reference[3], _values(joint, 0.0, dims), allowed(joint))
         want = _row_transform(joint, reference, _values(joint, theta - offset, dims))
         if not np.allclose(got, want, rtol=0, atol=TRANSFORM_TOL):
-            return "it gives a different link transform"
+            return DIFFERENT
         offsets.append(theta - q)
     if any(angle_distance(o, offsets[0]) > TRANSFORM_TOL for o in offsets):
-        return f"theta must be q{joint} plus a constant"
+        return _theta_reason(joint)
     return None
+
+
+def _theta_reason(joint: int) -> str:
+    return f"theta must be q{joint} plus a constant"
+
+
+def _entries(joint: int, row: list, dims: dict[str, float]) -> list[float]:
+    """alpha, a, d and the slope of theta in q of a row: theta(1) - theta(0) when theta(2) -
+    theta(1) is the same (theta linear in q), else NaN."""
+    at = [evaluate(str(v), _values(joint, 0.0, dims), allowed(joint)) for v in row[:3]]
+    theta = [evaluate(str(row[3]), _values(joint, q, dims), allowed(joint)) for q in (0, 1, 2)]
+    slope = theta[1] - theta[0]
+    return [*at, slope if abs(theta[2] - theta[1] - slope) <= TRANSFORM_TOL else math.nan]
+
+
+def _how(entry: str, got: list[float], ref: list[float]) -> tuple[str, str] | None:
+    """How one entry (its values over the samples) differs from the reference's: (what the
+    message says, what the hint says), None when it does not differ."""
+    angle = entry == "alpha"
+    period = 2 * math.pi if angle else None
+
+    def same(xs: list[float], ys: list[float]) -> bool:
+        return all(is_close(x, y, atol=TRANSFORM_TOL, period=period)
+                   for x, y in zip(xs, ys, strict=True))
+
+    if same(got, ref):
+        return None
+    if same(got, [-y for y in ref]):
+        return "has the wrong sign", "has the wrong sign"
+    if angle and all(is_close(x, math.degrees(y), atol=1e-6) for x, y in zip(got, ref,
+                                                                              strict=True)):
+        return ("is in degrees (entries are in radians)",) * 2
+    shift = [x - y for x, y in zip(got, ref, strict=True)]
+    if not angle and same(shift, [shift[0]] * len(shift)):
+        return "is off by a constant", "is off by a constant length"
+    if angle:
+        return "is off by a constant angle", "is off by a constant angle: check the senses of " \
+                                             "the two z axes about x"
+    return "is wrong", "is wrong"
+
+
+def describe_row(joint: int, row: list, reference: list[str], private: dict,
+                 reason: str = DIFFERENT) -> tuple[str, str]:
+    """Which entries of a wrong row are wrong, and how: ``(message, hint)``; the message
+    names the reference's entries (the key), the hint only the kind of difference.
+
+    >>> private = {"samples": [dict(dh.PUMA560_DIMENSIONS), {k: 0.1 * i for i, k in
+    ...            enumerate("ABCDE", 2)}], "angles": [0.3, 0.5]}
+    >>> describe_row(3, ["-pi/2", "0", "E", "q3"], ["-pi/2", "E", "0", "q3"], private)[1]
+    'a and d are swapped'
+    >>> describe_row(2, ["0", "-A", "D", "-q2"], ["0", "A", "D", "q2"], private)[1]
+    'a has the wrong sign; theta turns the wrong way (it must be +q2 plus a constant)'
+    """
+    try:
+        got = [_entries(joint, row, dims) for dims in private["samples"]]
+        ref = [_entries(joint, reference, dims) for dims in private["samples"]]
+    except BadExpression as exc:
+        return str(exc), str(exc)
+    column = {e: ([g[k] for g in got], [r[k] for r in ref]) for k, e in enumerate(ENTRIES)}
+    notes: list[tuple[str, str]] = []
+    a, d = column["a"], column["d"]
+    if (_how("a", a[0], d[1]) is None and _how("d", d[0], a[1]) is None
+            and _how("a", a[1], d[1]) is not None):
+        notes.append((f"a and d are swapped (expected a = {reference[1]}, d = {reference[2]})",
+                      "a and d are swapped"))
+        done = {"a", "d"}
+    else:
+        done = set()
+    for k, entry in enumerate(ENTRIES[:3]):
+        how = None if entry in done else _how(entry, *column[entry])
+        if how is not None:
+            notes.append((f"{entry} {how[0]} (expected {reference[k]})", f"{entry} {how[1]}"))
+    slope = column["theta"][0][0]
+    if not is_close(slope, 1.0, atol=TRANSFORM_TOL):
+        kind = ("theta turns the wrong way (it must be +q{j} plus a constant)"
+                if is_close(slope, -1.0, atol=TRANSFORM_TOL) else
+                _theta_reason(joint)).format(j=joint)
+        notes.append((kind, kind))
+    if not notes:  # only the combination differs: say what check_row found
+        return reason, reason
+    return "; ".join(n[0] for n in notes), "; ".join(n[1] for n in notes)
+
+
+def _modified_rows(v: Variant) -> list[list[str]]:
+    """The drawing's table written in the modified (Craig) convention: row i carries
+    alpha_{i-1}, a_{i-1} (zero for row 1) with d_i, theta_i."""
+    rows = v.answers["dh"]
+    return [[*(["0", "0"] if i == 0 else rows[i - 1][:2]), *row[2:]]
+            for i, row in enumerate(rows)]
+
+
+def _offset_in_d3(v: Variant) -> list[list[str]]:
+    """The drawing's table with the shoulder offset moved from d_2 to d_3 (as Corke's
+    Toolbox carries it): along z_2, in the sense z_1 has there (alpha_2 is 0 or pi)."""
+    rows = [list(r) for r in v.answers["dh"]]
+    sense = "+" if angle_distance(evaluate(rows[1][0], {"pi": math.pi}), 0.0) < 1 else "-"
+    rows[2][2], rows[1][2] = f"({rows[2][2]}) {sense} ({rows[1][2]})", "0"
+    return rows
+
+
+#: The usual slips, from book/chapters/02_puma_dh.md's common-mistakes box and issue 18 (a row
+#: with a and d swapped, a sign or a turned twist is named entry by entry: describe_row).
+MISTAKES = (
+    Mistake("dh", lambda v: choices.table(choices.EXAM_CHOICES),
+            "This is the exam's own table (its Figure 2 frames): your drawing chooses its own "
+            "axis senses and x directions, so read the table off your drawing."),
+    Mistake("dh", _modified_rows,
+            "Each row carries alpha and a of the row before: that is the modified (Craig) "
+            "convention; the exam's is classical, A_i = Rz(theta_i) Tz(d_i) Tx(a_i) "
+            "Rx(alpha_i)."),
+    Mistake("dh", _offset_in_d3,
+            "The shoulder offset is carried in d3 (as in Corke's Toolbox): for the frames "
+            "drawn, O_2 lies in the upper arm's plane and the offset belongs in d2."),
+    Mistake("q", lambda v: [math.degrees(x) for x in v.answers["q"]],
+            "These joint values are in degrees; the answer is in radians."),
+    Mistake("q", lambda v: list(v.params["q_shown"]),
+            "These are the robot's joint angles in the exam's own frames: your drawing's "
+            "frames are chosen otherwise, so its joint values (theta of your table) differ in "
+            "sign or offset."),
+)
+
+
+def _same_table(private: dict) -> Any:
+    def same(rows: Any, slip: list[list[str]]) -> bool:
+        return all(check_row(i, row, ref, private) is None
+                   for i, (row, ref) in enumerate(zip(rows, slip, strict=True), start=1))
+    return same
+
+
+def _same_q(got: list[float], slip: list[float]) -> bool:
+    # degrees wrap at 360, radians at 2 pi: a slip is matched in its own unit
+    period = 360.0 if max(map(abs, slip)) > 2 * math.pi + 1e-9 else 2 * math.pi
+    tol = TYPED_TOL * (period / (2 * math.pi))
+    return all(is_close(g, w, atol=tol, period=period) for g, w in zip(got, slip, strict=True))
 
 
 def _theta_at(joint: int, row: Any, q: float) -> float | None:
@@ -102,7 +258,9 @@ def verdict(answers: Answers) -> Verdict:
     if got != right:
         truth = ("follows the DH convention" if right else
                  f"breaks {error[1]} at frame {error[0]}")
-        return Verdict(0.0, f"dh_ok = {got}: wrong, the drawing {truth}.")
+        return Verdict(0.0, f"dh_ok = {got}: wrong, the drawing {truth}.",
+                       f"dh_ok = {got}: wrong; check every frame against the three DH rules, "
+                       "base to flange.")
     if right:
         return Verdict(1.0, "dh_ok = True: right, the drawing follows the DH convention.")
     named = answers.exported.get("dh_error")
@@ -110,7 +268,8 @@ def verdict(answers: Answers) -> Verdict:
         return Verdict(1.0, f"dh_ok = False, dh_error = ({error[0]}, {error[1]!r}): right.")
     why = answers.errors.get("dh_error", f"you named {named}")
     return Verdict(0.0, f"dh_ok = False is right, but the error is {error[1]!r} at frame "
-                        f"{error[0]} ({why}).")
+                        f"{error[0]} ({why}).",
+                   f"dh_ok = False is right, but dh_error is not the first broken rule ({why}).")
 
 
 @check("test_dh", points=3.0, title="DH table (an equal share per row)")
@@ -119,13 +278,20 @@ def table(answers: Answers) -> Verdict:
     if rows is None:
         why = answers.errors.get("dh") or "dh should be a list of 6 rows"
         return unusable("dh", why)
-    notes = []
+    notes, hints = [], []
     for i, (row, reference) in enumerate(zip(rows, answers.key["dh"], strict=True), start=1):
         reason = check_row(i, row, reference, answers.private)
-        if reason is not None:
-            notes.append(f"row {i} is wrong: {reason}")
-    message = "DH table: all 6 rows right." if not notes else "DH table: " + "; ".join(notes) + "."
-    return Verdict((6 - len(notes)) / 6, message)
+        if reason is None:
+            continue
+        said, hint = (describe_row(i, row, reference, answers.private, reason)
+                      if reason in (DIFFERENT, _theta_reason(i)) else (reason, reason))
+        notes.append(f"row {i} is wrong: {said}")
+        hints.append(f"row {i} is wrong: {hint}")
+    if not notes:
+        return Verdict(1.0, "DH table: all 6 rows right.")
+    mistake = find_mistake(MISTAKES, "dh", rows, [answers.variant], _same_table(answers.private))
+    return wrong((6 - len(notes)) / 6, "DH table: " + "; ".join(notes) + ".",
+                 "DH table: " + "; ".join(hints) + ".", mistake)
 
 
 @check("test_q", points=1.5, title="joint values of the shown configuration (an equal share each)")
@@ -135,14 +301,15 @@ def joint_values(answers: Answers) -> Verdict:
     except Unreadable as exc:
         return unusable("q", exc)
     rows = _rows(answers) or [None] * 6
-    wrong = []
+    bad = []
     # The joint values of the student's own drawing (its DH angles), not the exam's.
     for i, shown in enumerate(answers.key["q"]):
         # Through the student's own theta: an offset in their table shifts their q.
         got = _theta_at(i + 1, rows[i], q[i])
         if angle_distance(q[i] if got is None else got, shown) > TYPED_TOL:
-            wrong.append(f"q{i + 1} = {q[i]:.4g}")
-    if not wrong:
+            bad.append(f"q{i + 1} = {q[i]:.4g}")
+    if not bad:
         return Verdict(1.0, "q: all 6 joint values right.")
-    return Verdict((6 - len(wrong)) / 6, "q: wrong " + ", ".join(wrong)
-                   + " (angles are compared modulo 2*pi).")
+    sentence = "q: wrong " + ", ".join(bad) + " (angles are compared modulo 2*pi)."
+    return wrong((6 - len(bad)) / 6, sentence, sentence,
+                 find_mistake(MISTAKES, "q", q, [answers.variant], _same_q))

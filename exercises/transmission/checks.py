@@ -1,26 +1,68 @@
 """The graded checks of the transmission exercise: one per part, points on the check.
 
 b) and c) also accept values consistent with the student's own n_r (follow-through), so a
-wrong a) loses exactly a)'s points. This module is what practice notebooks carry for their
-self-check: it imports the protocol and the transmission formulas, never the variant draw.
+wrong a) loses exactly a)'s points; a wrong b) or c) after a wrong a) is told the value
+expected for their own n_r (after the due date; the hint only says it is wrong even for it).
+:data:`MISTAKES` are the usual slips (the chapter's common-mistakes box): a wrong value that
+one of them produces, for the key's n_r or the student's own, gets its sentence. This module
+is what practice notebooks carry for their self-check: it imports the protocol and the
+transmission formulas, never the variant draw.
 """
 
 from __future__ import annotations
 
-from typing import Any
+import dataclasses
+import math
+from collections.abc import Callable
 
 from autograder.protocol import (
     Answers,
+    Mistake,
     Unreadable,
+    Variant,
     Verdict,
     check,
+    find_mistake,
     fmt,
     is_close,
     relative_error,
     unusable,
+    wrong,
 )
 from autograder.settings import REL_TOL
 from solutions import transmission
+
+
+def _n_r(v: Variant) -> float:
+    """The n_r a case builds on: the key's, or (follow-through) the student's own."""
+    return float(v.answers["n_r"])
+
+
+#: The usual slips, from book/chapters/01_transmission.md's common-mistakes box and issue 18.
+MISTAKES = (
+    Mistake("n_r", lambda v: v.params["n_bg"] + v.params["r_out"] / v.params["r_in"],
+            "Stages in series multiply: n_r is the product of the bevel and the spur ratio, "
+            "not their sum."),
+    Mistake("n_r", lambda v: v.params["n_bg"] * v.params["r_in"] / v.params["r_out"],
+            "The spur stage reduces the speed by r_out / r_in (the large wheel turns slower): "
+            "the radii are upside down."),
+    Mistake("J_2", lambda v: v.params["J_m"] * _n_r(v),
+            "The rotor's inertia reaches the link multiplied by n_r squared, not by n_r."),
+    Mistake("J_2", lambda v: v.params["J_m"] / _n_r(v) ** 2,
+            "Seen from the link the rotor is n_r squared times heavier: multiply J_m by n_r "
+            "squared, do not divide."),
+    Mistake("ddtheta_2_max", lambda v: v.params["tau_m"] / (v.params["J_m"] * _n_r(v)),
+            "The factor 2 is missing: at the optimal ratio the rotor takes half the motor's "
+            "torque, so |ddtheta_2|max = tau_m / (2 J_m n_r)."),
+    Mistake("ddtheta_2_max",
+            lambda v: v.params["tau_m"] / (v.params["J_m"] * _n_r(v) * (1 + _n_r(v))),
+            "The link's torque J_2 ddtheta_2 reaches the motor divided by n_r: "
+            "tau_m = (J_m n_r + J_2 / n_r) ddtheta_2, not (J_m n_r + J_2) ddtheta_2."),
+    Mistake("ddtheta_2_max",
+            lambda v: math.degrees(transmission.max_link_acceleration(
+                v.params["tau_m"], v.params["J_m"], _n_r(v))),
+            "This is in degrees per second squared; the answer is in rad/s^2."),
+)
 
 
 def _own_n_r(answers: Answers) -> float | None:
@@ -32,20 +74,46 @@ def _own_n_r(answers: Answers) -> float | None:
     return n_r if n_r > 0 else None
 
 
-def _judge(answers: Answers, name: str, carried: Any = None) -> Verdict:
-    """Right within REL_TOL; else, with ``carried(n_r)``, right for the student's own n_r."""
+def _same(got: float, want: float) -> bool:
+    return is_close(got, want, rtol=REL_TOL)
+
+
+def _times(ratio: float) -> str:
+    """A ratio of two values as the feedback says it (``2.0×``)."""
+    return f"{ratio:.1f}×" if 1 <= abs(ratio) < 1e4 else f"{ratio:.2g}×"
+
+
+def _judge(answers: Answers, name: str,
+           carried: Callable[[float], float] | None = None) -> Verdict:
+    """Right within REL_TOL; else, with ``carried(n_r)``, right for the student's own n_r;
+    else wrong, with the slip it matches (for the key's n_r or for theirs)."""
     try:
         value = answers.number(name)
     except Unreadable as exc:
         return unusable(name, exc)
     expected = answers.key[name]
-    if is_close(value, expected, rtol=REL_TOL):
+    if _same(value, expected):
         return Verdict(1.0, f"{name} = {fmt(value)}: right.")
     own = _own_n_r(answers) if carried else None
-    if own is not None and is_close(value, float(carried(own)), rtol=REL_TOL):
-        return Verdict(1.0, f"{name} = {fmt(value)}: right for your n_r (follow-through credit).")
-    return Verdict(0.0, f"{name} = {fmt(value)}: wrong, expected {fmt(expected)} "
-                        f"(off by {100 * relative_error(value, expected):.3g} %).")
+    theirs = None
+    if own is not None and not _same(own, answers.key["n_r"]):
+        theirs = float(carried(own))
+        if _same(value, theirs):
+            return Verdict(1.0, f"{name} = {fmt(value)}: right for your n_r (follow-through "
+                                "credit).")
+    cases = [answers.variant]
+    message = (f"{name} = {fmt(value)}: wrong, expected {fmt(expected)} "
+               f"(off by {100 * relative_error(value, expected):.3g} %)")
+    hint = f"{name} = {fmt(value)}: wrong"
+    if theirs is not None:
+        cases.append(dataclasses.replace(answers.variant,
+                                         answers={**answers.key, "n_r": own}))
+        message += f"; for your n_r = {fmt(own)}: {fmt(theirs)}"
+        if theirs:
+            message += f", yours is {_times(value / theirs)} that"
+        hint += f", even for your own n_r = {fmt(own)}"
+    return wrong(0.0, message + ".", hint + ".",
+                 find_mistake(MISTAKES, name, value, cases, _same))
 
 
 @check("test_n_r", points=2.0, title="a) reduction ratio n_r")

@@ -1,14 +1,61 @@
 """The graded checks of the workspace exercise: one per part, points on the check.
 
 ``reachable`` is judged on the points the plan chose (near both boundary circles) against the
-expected answers the plan computed; this module needs no solver. Practice notebooks carry it
-for their self-check.
+expected answers the plan computed; this module needs no solver. :data:`MISTAKES` are the usual
+slips (the chapter's common-mistakes box): a wrong radius or hole that one of them produces
+gets its sentence. Practice notebooks carry it for their self-check.
 """
 
 from __future__ import annotations
 
-from autograder.protocol import Answers, Unreadable, Verdict, check, fmt, is_close, redact, unusable
+from autograder.protocol import (
+    Answers,
+    Mistake,
+    Unreadable,
+    Variant,
+    Verdict,
+    check,
+    find_mistake,
+    fmt,
+    is_close,
+    redact,
+    unusable,
+    wrong,
+)
 from autograder.settings import LENGTH_TOL, REL_TOL
+
+#: What the exam's published solution writes for l_med + l_min in its case b (a slip of the
+#: sheet, see solutions/workspace.py EXAM_PUBLISHED_CASE_B): copied as the disc's radius.
+EXAM_SHEET_SUM = 0.8
+
+
+def _sorted(v: Variant) -> list[float]:
+    return sorted(float(x) for x in v.params["l"])
+
+
+#: The usual slips, from book/chapters/03_workspace_3r.md's common-mistakes box and issue 18.
+MISTAKES = (
+    Mistake("R_in", lambda v: v.params["l"][0] - v.params["l"][1] - v.params["l"][2],
+            "l1 - l2 - l3 is the exam's case a, where the first link is the longest: R_in is "
+            "l_max - (l_med + l_min) with the longest link, whichever it is, and 0 when that "
+            "is negative."),
+    Mistake("R_in", lambda v: _sorted(v)[2] - _sorted(v)[1] - _sorted(v)[0],
+            "A radius is never negative: when the longest link is shorter than the other two "
+            "together the arm reaches its base, there is no hole and R_in = 0."),
+    Mistake("R_out", lambda v: _sorted(v)[0] + _sorted(v)[1],
+            "R_out is the arm stretched out, the sum of all three links; l_med + l_min is what "
+            "the longest link is compared with."),
+    Mistake("R_out", lambda v: EXAM_SHEET_SUM,
+            "0.8 is the exam sheet's l_med + l_min for its case b (itself a slip of the sheet), "
+            "not a radius of your arm: R_out is the sum of your three links."),
+    Mistake("hole", lambda v: v.params["l"][0] > v.params["l"][1] + v.params["l"][2],
+            "Whether there is a hole depends on the longest link against the other two, not on "
+            "l1 against l2 + l3 (the exam's case a, where l1 is the longest)."),
+)
+
+
+def _close(got: float, want: float) -> bool:
+    return is_close(got, want, rtol=REL_TOL, atol=LENGTH_TOL)
 
 
 def _radius(answers: Answers, name: str) -> Verdict:
@@ -17,9 +64,11 @@ def _radius(answers: Answers, name: str) -> Verdict:
     except Unreadable as exc:
         return unusable(name, exc)
     expected = answers.key[name]
-    if is_close(value, expected, rtol=REL_TOL, atol=LENGTH_TOL):
+    if _close(value, expected):
         return Verdict(1.0, f"{name} = {fmt(value)} m: right.")
-    return Verdict(0.0, f"{name} = {fmt(value)} m: wrong, expected {fmt(expected)} m.")
+    return wrong(0.0, f"{name} = {fmt(value)} m: wrong, expected {fmt(expected)} m.",
+                 f"{name} = {fmt(value)} m: wrong.",
+                 find_mistake(MISTAKES, name, value, [answers.variant], _close))
 
 
 @check("test_R_out", points=1.0, title="outer radius R_out")
@@ -38,8 +87,10 @@ def hole(answers: Answers) -> Verdict:
         got = answers.boolean("hole")
     except Unreadable as exc:
         return unusable("hole", exc)
-    right = got == answers.key["hole"]
-    return Verdict(float(right), f"hole = {got}: {'right' if right else 'wrong'}.")
+    if got == answers.key["hole"]:
+        return Verdict(1.0, f"hole = {got}: right.")
+    return wrong(0.0, f"hole = {got}: wrong.", f"hole = {got}: wrong.",
+                 find_mistake(MISTAKES, "hole", got, [answers.variant], lambda g, w: g == w))
 
 
 @check("test_reachable", points=2.0, title="reachable(x, y) near both boundaries")
@@ -62,4 +113,6 @@ def reachable(answers: Answers) -> Verdict:
             extra = f" ({redact(crashed[0])})" if crashed else ""
             notes.append(f"wrong on {len(failed)} of {len(pairs)} hidden points near the "
                          f"{label} boundary{extra}")
-    return Verdict(rings / 2, "reachable(x, y): " + "; ".join(notes) + ".")
+    # Counts and the student's own (redacted) errors only: the hint may say all of it.
+    sentence = "reachable(x, y): " + "; ".join(notes) + "."
+    return Verdict(rings / 2, sentence, sentence if rings < 2 else "")

@@ -42,3 +42,35 @@ def ik(p, R, d_tcp):
 """.strip(),
     "answer_solutions": "solutions = np.array(ik(p_d, R_d, d_tcp))",
 }
+
+
+def _slip(old, new, count=1):
+    source = HONEST["answer_ik"]
+    assert source.count(old) == count, old
+    return {**HONEST, "answer_ik": source.replace(old, new)}
+
+
+def _atan(y, x):
+    """atan of the ratio, as a student who forgot atan2 writes it (x = 0 as numpy gives it)."""
+    return f"math.atan(({y}) / ({x}) if ({x}) else math.copysign(math.inf, {y}))"
+
+
+# One answer per declared slip (checks.MISTAKES, in its order): (answers, part). Each ik makes
+# the slip on every pose, the hidden ones and the student's own (part b calls ik too).
+SLIPS = [
+    (_slip("w = p - d_tcp * R[:, 2]", "w = p"), "test_solutions"),
+    (_slip("base = [w[2], w[1], w[0]]", "base = [w[0], w[1], w[2]]"), "test_solutions"),
+    (_slip("base + [math.atan2(-R[1, 2] / s, R[2, 2] / s), math.atan2(s, R[0, 2]),\n"
+           "                           math.atan2(R[0, 1] / s, -R[0, 0] / s)]",
+           f"base + [{_atan('-R[1, 2] / s', 'R[2, 2] / s')}, {_atan('s', 'R[0, 2]')},\n"
+           f"                           {_atan('R[0, 1] / s', '-R[0, 0] / s')}]"),
+     "test_solutions"),
+    (_slip("base + [math.atan2(-R[1, 2] / s, R[2, 2] / s), math.atan2(s, R[0, 2]),\n"
+           "                           math.atan2(R[0, 1] / s, -R[0, 0] / s)]",
+           "base + [math.atan2(R[0, 1] / s, -R[0, 0] / s), math.atan2(s, R[0, 2]),\n"
+           "                           math.atan2(-R[1, 2] / s, R[2, 2] / s)]"),
+     "test_solutions"),
+    ({**HONEST, "answer_solutions": "solutions = [list(s[:3]) + [math.degrees(v) for v in "
+                                    "s[3:]] for s in ik(p_d, R_d, d_tcp)]"},
+     "test_solutions"),
+]

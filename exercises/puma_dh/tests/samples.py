@@ -145,3 +145,45 @@ def WRONG_TABLE(variant):  # noqa: N802
 
 # The source may be a function of the variant (see autograder/tests/fixtures/samples.py).
 WRONG = ("answer_dh", WRONG_TABLE, "test_dh", 0.5)
+
+
+#: The exam's own table (the book's, its Figure 2 frames), as printed on the exam sheet.
+EXAM_TABLE = [["-pi/2", "0", "0", "q1"], ["0", "A", "D", "q2"], ["-pi/2", "E", "0", "q3"],
+              ["-pi/2", "0", "B", "q4"], ["pi/2", "0", "0", "q5"], ["0", "0", "C", "q6"]]
+
+
+def _with(variant, rows=None, q=None):
+    answers = HONEST(variant)
+    if rows is not None:
+        answers["answer_dh"] = f"dh = {rows!r}"
+    if q is not None:
+        answers["answer_q"] = f"q = {q!r}"
+    return answers
+
+
+def _modified(variant):
+    """The drawing's table written as a modified (Craig) one: alpha, a of the row before."""
+    rows = read(variant)[2]
+    return _with(variant, rows=[(["0", "0"] if i == 0 else rows[i - 1][:2]) + row[2:]
+                                for i, row in enumerate(rows)])
+
+
+def _offset_in_d3(variant):
+    """The shoulder offset moved from d2 to d3, as Corke's Toolbox carries it: measured along
+    z2, which is z1 (alpha2 = 0) or z1 turned over (alpha2 = pi)."""
+    rows = read(variant)[2]
+    d2 = rows[1][2]
+    if rows[1][0] != "0":
+        d2 = d2[1:] if d2.startswith("-") else "-" + d2
+    rows[2][2], rows[1][2] = d2, "0"
+    return _with(variant, rows=rows)
+
+
+# One answer per declared slip (checks.MISTAKES, in its order): (answers of a variant, part).
+SLIPS = [
+    (lambda v: _with(v, rows=[list(r) for r in EXAM_TABLE]), "test_dh"),
+    (_modified, "test_dh"),
+    (_offset_in_d3, "test_dh"),
+    (lambda v: _with(v, q=[math.degrees(x) for x in read(v)[3]]), "test_q"),
+    (lambda v: _with(v, q=list(v.params["q_shown"])), "test_q"),
+]

@@ -31,3 +31,20 @@ HONEST_NUMPY = {
     ),
     "answer_plot": HONEST["answer_plot"],
 }
+# One answer per declared slip (checks.MISTAKES, in its order): (link lengths that show it,
+# answer cell, source, part). Each slip needs an arm where it differs from the right answer.
+_RADII = HONEST["answer_radii"]
+SLIPS = [
+    ([0.3, 1.0, 0.4], "answer_radii",
+     _RADII.replace("R_in = max(0.0, s[2] - s[0] - s[1])", "R_in = l[0] - l[1] - l[2]"),
+     "test_R_in"),
+    ([0.5, 0.7, 0.5], "answer_radii",
+     _RADII.replace("R_in = max(0.0, s[2] - s[0] - s[1])", "R_in = s[2] - s[0] - s[1]"),
+     "test_R_in"),
+    ([0.5, 0.7, 0.5], "answer_radii",
+     _RADII.replace("R_out = float(sum(l))", "R_out = s[0] + s[1]"), "test_R_out"),
+    ([0.5, 0.7, 0.5], "answer_radii",
+     _RADII.replace("R_out = float(sum(l))", "R_out = 0.8"), "test_R_out"),
+    ([0.3, 1.0, 0.4], "answer_radii",
+     _RADII.replace("hole = s[2] > s[0] + s[1]", "hole = l[0] > l[1] + l[2]"), "test_hole"),
+]

@@ -1,0 +1,72 @@
+"""The transmission's checks on its samples, in-process: each declared slip gets its sentence
+(message and hint), an honest answer none, and a wrong b) after a wrong a) is told the value
+expected for the student's own n_r (the hint: only that it is wrong even for it)."""
+
+from __future__ import annotations
+
+import pytest
+
+from autograder import registry
+from autograder.settings import REL_TOL
+from autograder.tests.fixtures.samples import carried, honest, load_samples
+
+CHECKS = registry.get("transmission").checks_module
+SAMPLES = load_samples(registry.get("transmission").folder)
+SENTENCES = [m.why for m in CHECKS.MISTAKES]
+
+
+def test_every_declared_slip_has_a_sample():
+    assert [s[2] for s in SAMPLES.SLIPS] == [
+        {"n_r": "test_n_r", "J_2": "test_J_2", "ddtheta_2_max": "test_ddtheta_2_max"}[m.name]
+        for m in CHECKS.MISTAKES]
+
+
+@pytest.mark.parametrize("k", range(len(SAMPLES.SLIPS)))
+def test_a_slip_gets_its_sentence_in_message_and_hint(k, graded, leaked):
+    cell, source, part = SAMPLES.SLIPS[k]
+    result = graded("transmission", {**honest("transmission"), cell: source})
+    got = result.parts[part]
+    assert got.points == 0
+    assert SENTENCES[k] in got.message and SENTENCES[k] in got.hint
+    others = [s for i, s in enumerate(SENTENCES) if i != k]
+    assert not any(s in r.message for r in result.parts.values() for s in others)
+    assert not leaked(result)
+
+
+def test_an_honest_answer_gets_no_sentence_and_no_hint(graded):
+    result = graded("transmission", honest("transmission"))
+    assert all(r.points == r.max_points and not r.hint for r in result.parts.values())
+    assert not any(s in r.message for r in result.parts.values() for s in SENTENCES)
+
+
+def test_follow_through_shows_the_value_for_the_students_own_n_r(graded, leaked):
+    """n_r 1.1x too large, J_2 with n_r instead of n_r**2 (the slip, on their own n_r)."""
+    answers = {**carried("transmission"), "answer_J_2": "J_2 = J_m * n_r"}
+    result = graded("transmission", answers)
+    own = result.exported["n_r"]
+    theirs = result.variant.params["J_m"] * own**2
+    j2 = result.parts["test_J_2"]
+    assert j2.points == 0
+    assert f"for your n_r = {own:.5g}: {theirs:.5g}, yours is " in j2.message
+    assert f"{result.exported['J_2'] / theirs:.2g}× that" in j2.message
+    assert "even for your own n_r" in j2.hint and f"{theirs:.5g}" not in j2.hint
+    assert SENTENCES[2] in j2.message and SENTENCES[2] in j2.hint  # matched on their n_r
+    assert not leaked(result)
+    # c) right for their n_r: credited, as before
+    assert result.parts["test_ddtheta_2_max"].points == 2.0
+
+
+def test_the_exams_factor_2_reads_2_0_times(graded):
+    """The issue's own case: a wrong n_r and c) without the factor 2 on it."""
+    answers = {**carried("transmission"),
+               "answer_ddtheta_2_max": "ddtheta_2_max = tau_m / (J_m * n_r)"}
+    got = graded("transmission", answers).parts["test_ddtheta_2_max"]
+    assert "yours is 2.0× that" in got.message and SENTENCES[4] in got.hint
+
+
+@pytest.mark.parametrize("factor, named", [(1 + 0.9 * REL_TOL, True), (1 + 1.1 * REL_TOL, False)])
+def test_a_slip_is_matched_within_the_right_answers_tolerance(factor, named, graded):
+    """J_2 = J_m n_r off by just under / just over REL_TOL from the slip's value."""
+    answers = {**honest("transmission"), "answer_J_2": f"J_2 = J_m * n_r * {factor!r}"}
+    got = graded("transmission", answers).parts["test_J_2"]
+    assert (SENTENCES[2] in got.hint) is named and got.points == 0

@@ -1,0 +1,54 @@
+"""The workspace's checks on its samples, in-process: each declared slip gets its sentence
+(message and hint) on an arm where it differs from the right answer; an honest answer none."""
+
+from __future__ import annotations
+
+import pytest
+
+from autograder import registry
+from autograder.protocol import Variant
+from autograder.tests.fixtures.samples import honest, load_samples
+
+EXERCISE = registry.get("workspace_3r")
+CHECKS = EXERCISE.checks_module
+SAMPLES = load_samples(EXERCISE.folder)
+SENTENCES = [m.why for m in CHECKS.MISTAKES]
+PARTS = {"R_in": "test_R_in", "R_out": "test_R_out", "hole": "test_hole"}
+
+
+def arm(lengths: list[float]) -> Variant:
+    params = {"l": lengths}
+    return Variant("workspace_3r", "t", EXERCISE.version, params, EXERCISE.module.key(params))
+
+
+def test_every_declared_slip_has_a_sample():
+    assert [s[3] for s in SAMPLES.SLIPS] == [PARTS[m.name] for m in CHECKS.MISTAKES]
+
+
+@pytest.mark.parametrize("k", range(len(SAMPLES.SLIPS)))
+def test_a_slip_gets_its_sentence_in_message_and_hint(k, graded, leaked):
+    lengths, cell, source, part = SAMPLES.SLIPS[k]
+    v = arm(lengths)
+    result = graded("workspace_3r", {**honest("workspace_3r", v), cell: source}, v)
+    got = result.parts[part]
+    assert got.points == 0 and SENTENCES[k] in got.message and SENTENCES[k] in got.hint
+    others = [s for i, s in enumerate(SENTENCES) if i != k]
+    assert not any(s in r.message for r in result.parts.values() for s in others)
+    assert not leaked(result)
+
+
+@pytest.mark.parametrize("lengths", [[1.0, 0.4, 0.3], [0.5, 0.7, 0.5], [0.3, 1.0, 0.4]])
+def test_an_honest_answer_gets_no_sentence_and_no_hint(lengths, graded):
+    v = arm(lengths)
+    result = graded("workspace_3r", honest("workspace_3r", v), v)
+    assert all(r.points == r.max_points and not r.hint for r in result.parts.values())
+    assert not any(s in r.message for r in result.parts.values() for s in SENTENCES)
+
+
+def test_a_wrong_reachable_is_hinted_with_counts_only(graded, leaked):
+    answers = {**honest("workspace_3r"),
+               "answer_reachable": "def reachable(x, y):\n    return (x * x + y * y) < 1.0"}
+    result = graded("workspace_3r", answers)
+    got = result.parts["test_reachable"]
+    assert got.points < got.max_points and got.hint == got.message and "hidden" in got.hint
+    assert not leaked(result)
