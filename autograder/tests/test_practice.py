@@ -21,6 +21,7 @@ from autograder import checks, notebooks, registry
 from autograder.execution import run_notebooks
 from autograder.practice import (
     DEFAULT_COUNT,
+    PACKAGE,
     PracticeError,
     bundle,
     notebook_payload,
@@ -344,3 +345,51 @@ def test_a_practice_set_handed_in_is_graded_on_the_students_numbers_and_said_so(
     for student in ("ann", bob):
         assert "is practice set 1, not your own copy" in results[student].message
     assert "practice set" not in results["cy"].message
+
+
+#: One declared slip per exercise that shows on any variant (its index in SLIPS and MISTAKES).
+SHOWN_SLIP = {"transmission": 0, "workspace_3r": 2, "puma_dh": 3, "cartesian_ik": 0}
+
+
+def _slip_answers(name: str, variant: Variant) -> tuple[dict[str, str], str]:
+    """The answers of the exercise's SHOWN_SLIP sample for ``variant``, and its part."""
+    from .fixtures.samples import _SAMPLES
+
+    slip = _SAMPLES[name].SLIPS[SHOWN_SLIP[name]]
+    if name == "transmission":
+        return {**honest(name, variant), slip[0]: slip[1]}, slip[2]
+    if name == "workspace_3r":
+        return {**honest(name, variant), slip[1]: slip[2]}, slip[3]
+    make, part = slip
+    return (make(variant) if callable(make) else make), part
+
+
+@pytest.mark.parametrize("name", sorted(SHOWN_SLIP))
+def test_a_site_sets_self_check_prints_a_slips_sentence(name, capsys):
+    """The committed set 1, its self-check cell run in this process (its packed checks, not
+    the repository's), says the slip's sentence for the slip's sample and none for an honest
+    answer. In-process and kernel-free: the executed-notebook tests above are slow."""
+    import sys
+
+    nb = notebooks.read(REPO / "book" / "practice" / f"{name}-practice-1.ipynb")
+    cell = notebooks.find_cell(nb, registry.PARAMS_CELL)
+    setup = next(c for c in nb.cells if c.get("id") == "practice-self-check")
+    variant = practice_variant(name, 1)
+    scope: dict = {}
+    try:
+        exec(setup.source, scope)  # noqa: S102 - our own committed notebook
+        sentence = registry.get(name).checks_module.MISTAKES[SHOWN_SLIP[name]].why
+        slipped, part = _slip_answers(name, variant)
+        for answers, said in ((slipped, True), (honest(name, variant), False)):
+            namespace: dict = {"__name__": "__main__"}
+            exec(cell.source, namespace)  # noqa: S102
+            for source in answers.values():
+                exec(source, namespace)  # noqa: S102
+            capsys.readouterr()
+            scope["self_check"](part, namespace=namespace)
+            out = capsys.readouterr().out
+            assert (sentence in out) is said, out
+    finally:  # the set's finder and modules leave with the test
+        sys.meta_path[:] = [f for f in sys.meta_path if type(f).__name__ != "_Packed"]
+        for module in [m for m in sys.modules if m.split(".")[0] == PACKAGE]:
+            del sys.modules[module]
