@@ -1,4 +1,5 @@
-"""Tests of the exercises' own checks (``exercises/<name>/tests/test_*.py``), graded in-process.
+"""Tests of the exercises' own checks (``exercises/<name>/tests/test_*.py``, and those of all
+exercises in ``exercises/tests``), graded in-process.
 
 pytest collects only the test files here: the exercises' modules are loaded by the registry as
 packages (their doctests run in autograder/tests/test_exercise_folder.py), and each folder's
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 import zlib
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -23,7 +25,7 @@ import numpy as np
 import pytest
 
 from autograder import checks, notebooks, registry
-from autograder.checks.run import judge
+from autograder.checks.run import evaluate_exports, judge
 from autograder.protocol import Variant, fmt
 from autograder.tests.machine import TEST_SEED
 from autograder.variants import exam_variant
@@ -62,9 +64,9 @@ def grade(name: str, answers: dict[str, str], rng: np.random.Generator,
             pass
     plan = checks.plan(variant, rng)
     results = judge(exercise.checks, variant, plan, namespace)
-    from autograder.checks.run import evaluate_exports
-
     exported, _ = evaluate_exports(plan.exports, namespace)
+    if "matplotlib.pyplot" in sys.modules:  # a sample's figure, drawn for nothing here
+        sys.modules["matplotlib.pyplot"].close("all")
     return SimpleNamespace(parts={r.grade_id: r for r in results}, exported=exported,
                            plan=plan, variant=variant)
 

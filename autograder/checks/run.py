@@ -26,7 +26,7 @@ import math
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from ..protocol import Answers, PartResult, Plan, Variant, Verdict
+from ..protocol import Answers, PartResult, Plan, Variant, Verdict, redact
 
 
 def plain(value: Any) -> Any:
@@ -80,9 +80,12 @@ def run_checks(checks: Iterable[Callable], answers: Answers) -> list[PartResult]
             if not isinstance(verdict, Verdict):
                 raise TypeError(f"the check returned a {type(verdict).__name__}, not a Verdict")
         except Exception as exc:  # noqa: BLE001 - one check never stops the others
-            verdict = Verdict(0.0, f"{part.title}: the grader's check failed "
-                                   f"({type(exc).__name__}: {str(exc)[:200]}); tell your "
-                                   "instructor.")
+            # The hint too (a grader fault is the course's), with the error's numbers hidden:
+            # a failing check's error may carry a value of the key.
+            head = f"{part.title}: the grader's check failed ({type(exc).__name__}: "
+            tail = "); tell your instructor."
+            verdict = Verdict(0.0, head + str(exc)[:200] + tail,
+                              head + redact(str(exc))[:200] + tail)
         fraction = float(verdict.fraction)
         fraction = min(max(fraction, 0.0), 1.0) if math.isfinite(fraction) else 0.0
         results.append(PartResult(part.grade_id, round(fraction * part.points, 6), part.points,

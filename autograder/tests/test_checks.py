@@ -247,3 +247,24 @@ def test_a_dh_theta_that_is_not_q_plus_a_constant_is_wrong(theta, rng):
     # -q2 is named as a joint turning the wrong way, q2*q2 and 2*q2 as not q2 plus a constant
     assert got.points == 2.5 and "row 2 is wrong: theta" in got.message
     assert "q2 plus a constant" in got.message and "q2 plus a constant" in got.hint
+
+
+def test_a_failing_check_is_told_in_the_hint_with_its_numbers_hidden():
+    """A check that raises costs its part only; the hint says so, without the error's numbers
+    (a failing check's error may carry a value of the key)."""
+    from autograder.checks.run import run_checks
+    from autograder.protocol import Answers, Verdict, check
+
+    @check("test_x", points=1.0, title="x")
+    def broken(answers):
+        raise ValueError(f"expected {answers.key['x']!r}")
+
+    @check("test_y", points=1.0, title="y")
+    def fine(answers):
+        return Verdict(1.0, "y: right.")
+
+    v = Variant("a", "s", 1, {}, {"x": 3.25})
+    x, y = run_checks([broken, fine], Answers(v, {}, {}, {}))
+    assert "expected 3.25" in x.message and "3.25" not in x.hint
+    assert x.hint == "x: the grader's check failed (ValueError: expected #); tell your instructor."
+    assert y.points == 1.0 and not y.hint

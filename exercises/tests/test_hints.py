@@ -1,0 +1,45 @@
+"""Every exercise's samples graded in-process on several variants: every part short of full
+points has a hint, a full part none, and no hint holds a number of the key or of the private
+plan (fmt()'s 5 digits, 3 or 4 significant digits: see conftest.numbers_leaked)."""
+
+from __future__ import annotations
+
+import pytest
+
+from autograder import registry
+from autograder.protocol import Variant
+from autograder.tests.fixtures.samples import _SAMPLES, carried, honest, honest_numpy, wrong
+from autograder.variants import exam_variant, make_variant
+
+
+def _answer_sets(name: str, v: Variant) -> list[tuple[str, dict[str, str], Variant]]:
+    """(label, answers, variant) of every sample of ``name`` for ``v``."""
+    samples = _SAMPLES[name]
+    found = [("honest", honest(name, v), v), ("numpy", honest_numpy(name, v), v),
+             ("wrong", wrong(name, v), v)]
+    if hasattr(samples, "CARRIED"):
+        found.append(("carried", carried(name, v), v))
+    for k, slip in enumerate(getattr(samples, "SLIPS", ())):
+        if name == "transmission":
+            found.append((f"slip {k}", {**honest(name, v), slip[0]: slip[1]}, v))
+        elif name == "workspace_3r":
+            lengths, cell, source, _ = slip
+            e = registry.get(name)
+            arm = Variant(name, "t", e.version, {"l": lengths}, e.module.key({"l": lengths}))
+            found.append((f"slip {k}", {**honest(name, arm), cell: source}, arm))
+        else:
+            answers = slip[0](v) if callable(slip[0]) else slip[0]
+            found.append((f"slip {k}", answers, v))
+    return found
+
+
+@pytest.mark.parametrize("name", registry.names())
+def test_no_hint_holds_a_key_or_probe_value(name, graded, leaked):
+    variants = [exam_variant(name)] + [make_variant("hints", name, f"s{i}") for i in range(2)]
+    for v in variants:
+        for label, answers, variant in _answer_sets(name, v):
+            result = graded(name, answers, variant)
+            assert not leaked(result), (label, variant.student, leaked(result))
+            for part in result.parts.values():
+                short = part.points < part.max_points
+                assert bool(part.hint) is short, (label, part)
