@@ -46,7 +46,12 @@ away: what a check needs of the key or of hidden probes comes from the variant a
     def n_r(answers: Answers) -> Verdict: ...
 
     The part's points live on the check and nowhere else: the engine writes them into the
-    notebook's test cell. A check returns the *fraction* of its points it earns.
+    notebook's test cell. A check returns the *fraction* of its points it earns, the full
+    sentence and a hint with nothing of the key (:class:`Verdict`), reading the exports with
+    the readers below (:meth:`Answers.number`, :func:`is_close`, :func:`unusable`...).
+    ``checks.py`` may declare ``MISTAKES``, the exercise's usual slips as :class:`Mistake`
+    records, and name the one a wrong answer matches with :func:`find_mistake` and
+    :func:`wrong`.
 ``exam_sheet(variant: Variant) -> str`` and ``exam_key(variant: Variant) -> str``
     The exercise's text on the printable exam sheet and in its key (Markdown, plain-Unicode
     maths, no heading: the engine writes ``## Exercise k [points]: TITLE``).
