@@ -28,8 +28,8 @@ def test_stress_reports_a_failing_variant(tmp_path, monkeypatch, capsys):
     from autograder.registry import get
 
     t = get("transmission").checks_module
-    real = t.relative_error
-    monkeypatch.setattr(t, "relative_error", lambda v, e: real(v, 1.1 * e))
+    real = t._same  # the one comparison of its checks (and of its slips)
+    monkeypatch.setattr(t, "_same", lambda got, want: real(got, 1.1 * want))
     code = cli.main(["--course", str(tmp_path / "c"), "stress", "transmission", "--count", "3",
                      "--full", "0"])
     out = capsys.readouterr().out
