@@ -3,7 +3,8 @@
 A DH row is right when it gives the reference link transform for the plan's random joint
 values and link dimensions (a constant offset in theta allowed); the joint values are read
 through the student's own theta entries and compared with the key's, those of the student's
-own drawing. The verdict is compared with the key's judgement. A wrong row is told which of
+own drawing (a wrong one is told the value their own theta entry asks for, after the due
+date). The verdict is compared with the key's judgement. A wrong row is told which of
 its entries are wrong and how (:func:`describe_row`: swapped, sign, offset, degrees), and
 :data:`MISTAKES` are the usual slips of a whole table or of q (the chapter's common-mistakes
 box), each judged with the reader of the right answer.
@@ -34,7 +35,7 @@ from autograder.protocol import (
 )
 from autograder.settings import TRANSFORM_TOL, TYPED_TOL
 from solutions import dh
-from solutions.transforms import angle_distance
+from solutions.transforms import angle_distance, wrap_angle
 
 from . import choices
 
@@ -301,15 +302,26 @@ def joint_values(answers: Answers) -> Verdict:
     except Unreadable as exc:
         return unusable("q", exc)
     rows = _rows(answers) or [None] * 6
-    bad = []
+    bad, hints = [], []
     # The joint values of the student's own drawing (its DH angles), not the exam's.
     for i, shown in enumerate(answers.key["q"]):
         # Through the student's own theta: an offset in their table shifts their q.
         got = _theta_at(i + 1, rows[i], q[i])
-        if angle_distance(q[i] if got is None else got, shown) > TYPED_TOL:
-            bad.append(f"q{i + 1} = {q[i]:.4g}")
+        if angle_distance(q[i] if got is None else got, shown) <= TYPED_TOL:
+            continue
+        said = f"q{i + 1} = {q[i]:.4g}"
+        offset = _theta_at(i + 1, rows[i], 0.0)
+        if offset is not None and angle_distance(offset, 0.0) > TYPED_TOL:
+            # follow-through made visible: the value their own theta entry asks for
+            theirs = float(wrap_angle(shown - offset))
+            bad.append(f"{said} (for your theta{i + 1} = {rows[i][3]}: {theirs:.4g})")
+            hints.append(f"{said} (wrong even for your theta{i + 1} = {rows[i][3]})")
+        else:
+            bad.append(said)
+            hints.append(said)
     if not bad:
         return Verdict(1.0, "q: all 6 joint values right.")
-    sentence = "q: wrong " + ", ".join(bad) + " (angles are compared modulo 2*pi)."
-    return wrong((6 - len(bad)) / 6, sentence, sentence,
+    tail = " (angles are compared modulo 2*pi)."
+    return wrong((6 - len(bad)) / 6, "q: wrong " + ", ".join(bad) + tail,
+                 "q: wrong " + ", ".join(hints) + tail,
                  find_mistake(MISTAKES, "q", q, [answers.variant], _same_q))

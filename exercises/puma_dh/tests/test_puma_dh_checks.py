@@ -86,3 +86,25 @@ def test_a_wrong_row_names_its_entry_and_how(change, named, graded):
     expected = named or "a has the wrong sign"
     assert f"row {k + 1} is wrong: {expected}" in got.hint, got.hint
     assert got.points == 2.5
+
+
+def test_a_wrong_q_after_a_theta_offset_is_told_the_value_for_that_theta(graded, leaked):
+    """Follow-through made visible: theta2 = q2 - pi/2 (the same frames, if q2 is pi/2 larger)
+    and a q2 wrong even for it: the message gives the q2 that theta asks for, the hint not."""
+    import math
+
+    v = VARIANTS[0]
+    rows = [list(r) for r in v.answers["dh"]]
+    rows[1][3] = "q2 - pi/2"
+    q = list(v.answers["q"])
+    theirs = math.remainder(q[1] + math.pi / 2, 2 * math.pi)
+    for q2, right in ((theirs, True), (theirs + 0.3, False)):
+        q[1] = q2
+        answers = {**honest("puma_dh", v), "answer_dh": f"dh = {rows!r}", "answer_q": f"q = {q!r}"}
+        result = graded("puma_dh", answers, v)
+        got = result.parts["test_q"]
+        assert (got.points == got.max_points) is right, got
+        if not right:
+            assert f"q2 = {q2:.4g} (for your theta2 = q2 - pi/2: {theirs:.4g})" in got.message
+            assert f"q2 = {q2:.4g} (wrong even for your theta2 = q2 - pi/2)" in got.hint
+            assert f"{theirs:.4g}" not in got.hint and not leaked(result)
