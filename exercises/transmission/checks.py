@@ -83,6 +83,15 @@ def _times(ratio: float) -> str:
     return f"{ratio:.1f}×" if 1 <= abs(ratio) < 1e4 else f"{ratio:.2g}×"
 
 
+def _percent(error: float) -> str:
+    """A relative error in per cent: 3 digits, and whole numbers past 1000 (not ``1.89e+03``).
+
+    >>> _percent(0.1333), _percent(18.89)
+    ('13.3', '1889')
+    """
+    return f"{100 * error:.3g}" if error < 10 else f"{100 * error:.0f}"
+
+
 def _judge(answers: Answers, name: str,
            carried: Callable[[float], float] | None = None) -> Verdict:
     """Right within REL_TOL; else, with ``carried(n_r)``, right for the student's own n_r;
@@ -103,7 +112,7 @@ def _judge(answers: Answers, name: str,
                                 "credit).")
     cases = [answers.variant]
     message = (f"{name} = {fmt(value)}: wrong, expected {fmt(expected)} "
-               f"(off by {100 * relative_error(value, expected):.3g} %)")
+               f"(off by {_percent(relative_error(value, expected))} %)")
     hint = f"{name} = {fmt(value)}: wrong"
     if theirs is not None:
         cases.append(dataclasses.replace(answers.variant,
