@@ -46,7 +46,12 @@ away: what a check needs of the key or of hidden probes comes from the variant a
     def n_r(answers: Answers) -> Verdict: ...
 
     The part's points live on the check and nowhere else: the engine writes them into the
-    notebook's test cell. A check returns the *fraction* of its points it earns.
+    notebook's test cell. A check returns the *fraction* of its points it earns, the full
+    sentence and a hint with nothing of the key (:class:`Verdict`), reading the exports with
+    the readers below (:meth:`Answers.number`, :func:`is_close`, :func:`unusable`...).
+    ``checks.py`` may declare ``MISTAKES``, the exercise's usual slips as :class:`Mistake`
+    records, and name the one a wrong answer matches with :func:`find_mistake` and
+    :func:`wrong`.
 ``exam_sheet(variant: Variant) -> str`` and ``exam_key(variant: Variant) -> str``
     The exercise's text on the printable exam sheet and in its key (Markdown, plain-Unicode
     maths, no heading: the engine writes ``## Exercise k [points]: TITLE``).
@@ -77,7 +82,7 @@ Optional:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -344,6 +349,136 @@ def as_vector(name: str, value: Any, length: int) -> list[float]:
         got = f"{len(value)} entries" if isinstance(value, list) else type(value).__name__
         raise Unreadable(f"{name} should be a list of {length} numbers, got {got}")
     return [as_number(f"{name}[{i}]", v) for i, v in enumerate(value)]
+
+
+def is_real(value: Any) -> bool:
+    """Whether an exported value is a finite real number (an int or a float, not a bool): the
+    one test of a number the checks (and the feedback drawings) apply to plain exported data.
+
+    >>> is_real(2), is_real(2.5), is_real(True), is_real(float("nan")), is_real("2")
+    (True, True, False, False, False)
+    """
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def is_vectors(value: Any, length: int) -> bool:
+    """Whether an exported value is a list of lists of ``length`` finite real numbers each (an
+    empty list is one).
+
+    >>> is_vectors([[1, 2.0]], 2), is_vectors([[1, True]], 2), is_vectors([[1]], 2)
+    (True, False, False)
+    """
+    return isinstance(value, list) and all(
+        isinstance(v, list) and len(v) == length and all(is_real(x) for x in v) for v in value)
+
+
+def is_close(got: float, want: float, *, rtol: float = 0.0, atol: float = 0.0,
+             period: float | None = None) -> bool:
+    """Whether a number is right within a relative or an absolute tolerance (either suffices),
+    optionally modulo ``period`` (angles: 2*pi, or 360 for degrees).
+
+    PrairieLearn's ``is_correct_scalar_ra(a_sub, a_tru, rtol, atol)`` is the model
+    (apps/prairielearn/python/prairielearn/grading_utils.py, ``np.allclose``); here the
+    relative error is :func:`relative_error`'s (absolute when ``want`` is 0), as the checks
+    have always judged, and the two tolerances are alternatives rather than a sum.
+
+    >>> is_close(107.38, 107.4153, rtol=5e-3), is_close(0.0004, 0.0, atol=1e-3)
+    (True, True)
+    >>> is_close(-3.1415, 3.1415, atol=1e-3, period=2 * math.pi), is_close(1.0, 1.1, rtol=0.05)
+    (True, False)
+    """
+    diff = got - want
+    if period is not None:
+        diff = (diff + period / 2) % period - period / 2
+    return abs(diff) <= atol or (rtol > 0 and relative_error(want + diff, want) <= rtol)
+
+
+def all_close(got: list[float], want: list[float], **tolerance: Any) -> bool:
+    """Whether two vectors have the same length and every entry :func:`is_close`.
+
+    >>> all_close([1.0, 2.0], [1.0, 2.001], atol=1e-2), all_close([1.0], [1.0, 2.0], atol=1)
+    (True, False)
+    """
+    return len(got) == len(want) and all(is_close(g, w, **tolerance)
+                                         for g, w in zip(got, want, strict=True))
+
+
+def unusable(name: str, why: Any) -> Verdict:
+    """The verdict on an answer that cannot be judged (missing, of the wrong type, not
+    finite): no points, and the reason, which is the student's own (``hint`` too).
+
+    >>> v = unusable("n_r", Unreadable("n_r should be a number, got a str"))
+    >>> v.fraction, v.message == v.hint, v.hint
+    (0.0, True, 'n_r: no usable answer (n_r should be a number, got a str).')
+    """
+    sentence = f"{name}: no usable answer ({why})."
+    return Verdict(0.0, sentence, sentence)
+
+
+@dataclass(frozen=True)
+class Mistake:
+    """A usual slip, declared as data in an exercise's ``checks.py`` (its ``MISTAKES``).
+
+    Parameters
+    ----------
+    name
+        The exported answer it concerns (``"J_2"``).
+    value
+        The answer the slip produces for a variant (a function of its params and key): what a
+        student who makes it types. May raise or return None where the slip has no value.
+    why
+        One sentence saying what went wrong and why, naming no value of the key: it is shown
+        in the message and in the hint.
+    """
+
+    name: str
+    value: Callable[[Variant], Any]
+    why: str
+
+
+def find_mistake(mistakes: Iterable[Mistake], name: str, got: Any, cases: Iterable[Variant],
+                 same: Callable[[Any, Any], bool]) -> Mistake | None:
+    """The first of ``mistakes`` about ``name`` whose value, for one of ``cases``, is ``got``
+    by ``same`` (the reader and tolerance the right answer is judged with); None otherwise.
+
+    The checks ask only about a wrong answer, so a slip whose value is also the right answer
+    for a variant never names itself there. ``cases`` are the variant and, where the check
+    gives follow-through credit or calls a function on hidden inputs, the same variant with
+    the student's own earlier answers or a hidden case in its params and key.
+
+    >>> twice = Mistake("x", lambda v: 2 * v.answers["x"], "x is counted twice.")
+    >>> v = Variant("a", "s", 1, {}, {"x": 3.0})
+    >>> find_mistake([twice], "x", 6.001, [v], lambda g, w: is_close(g, w, rtol=1e-3)).why
+    'x is counted twice.'
+    >>> find_mistake([twice], "x", 7.0, [v], lambda g, w: is_close(g, w, rtol=1e-3)) is None
+    True
+    """
+    cases = list(cases)
+    for mistake in mistakes:
+        if mistake.name != name:
+            continue
+        for case in cases:
+            try:
+                slip = mistake.value(case)
+                if slip is not None and same(got, slip):
+                    return mistake
+            except (ArithmeticError, ValueError, TypeError, KeyError, IndexError):
+                continue  # the slip has no value for this case (a division by zero, ...)
+    return None
+
+
+def wrong(fraction: float, message: str, hint: str, mistake: Mistake | None = None) -> Verdict:
+    """A verdict on a wrong answer: ``message`` (may name the key), ``hint`` (must not), each
+    followed by the sentence of the slip it matches, if any.
+
+    >>> wrong(0.0, "x = 6: wrong, expected 3.", "x = 6: wrong.",
+    ...       Mistake("x", lambda v: 6, "x is counted twice.")).hint
+    'x = 6: wrong. x is counted twice.'
+    """
+    if mistake is not None:
+        message, hint = f"{message} {mistake.why}", f"{hint} {mistake.why}"
+    return Verdict(fraction, message, hint)
 
 
 def relative_error(value: float, expected: float) -> float:
