@@ -11,7 +11,11 @@ Two kinds of pair:
   (:func:`chance`), that give the same values full marks on all the matched parts together.
   With ``n`` classmates to match, about ``n × chance`` of them would by chance alone; a match
   is listed only when that is at most :data:`MAX_CHANCE` (a Bonferroni bound: the chance that
-  any classmate matches this well by luck), and the report says how unlikely it is. Answers
+  any classmate matches this well by luck), and the report says how unlikely it is. The
+  chance is the upper end of a 95 % confidence interval on the sampled fraction
+  (:func:`upper_chance`), with enough keys for the class (:func:`samples_for`): a fraction
+  estimated on 1000 keys put a match that 1 key in 300 accepts below the bound of a class of
+  40 by luck of the sample, and named an innocent classmate. Answers
   drawn from a coarse grid (workspace radii in 5 cm steps) are weak evidence in a large
   class, and are not listed;
 - **the same code**: the students' answer cells are identical once whitespace, comments and
@@ -26,6 +30,7 @@ from __future__ import annotations
 import builtins
 import io
 import keyword
+import math
 import tokenize
 from dataclasses import dataclass
 from itertools import combinations
@@ -40,9 +45,11 @@ from .settings import MIN_COPY_TOKENS
 #: A match of another student's key is evidence when the chance that any classmate's key
 #: accepts the same values by luck is at most this (1 in 20)...
 MAX_CHANCE = 0.05
-#: ...each key's chance estimated on this many keys (the same ones on every run: the report
-#: is reproducible).
+#: ...each key's chance estimated on at least this many keys (the same ones on every run: the
+#: report is reproducible), more in a large class (:func:`samples_for`).
 CHANCE_SAMPLES = 1000
+#: The one-sided 95 % normal quantile of the chance's confidence bound.
+_Z = 1.645
 
 #: Names that mean the same in every notebook: builtins and the usual module aliases.
 _KEEP = frozenset(dir(builtins)) | {"np", "math", "numpy"}
@@ -128,6 +135,34 @@ def chance(exported: dict, grade_ids: tuple[str, ...], keys: list[Variant]) -> f
     return sum(wanted <= _full_marks(k, exported) for k in keys) / len(keys)
 
 
+def upper_chance(accepting: int, samples: int) -> float:
+    """The upper end of the one-sided 95 % Wilson score interval of ``accepting / samples``:
+    what the chance may be, given the sample (never 0: no key of a sample accepting a value
+    does not make it impossible).
+
+    >>> round(upper_chance(0, 3000), 5), round(upper_chance(3, 1000), 4)
+    (0.0009, 0.0075)
+    """
+    n, p, z2 = samples, accepting / samples, _Z * _Z
+    centre = p + z2 / (2 * n)
+    spread = _Z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    return min(1.0, (centre + spread) / (1 + z2 / n))
+
+
+def samples_for(classmates: int) -> int:
+    """Keys enough that a match none of them accepts is evidence among ``classmates``, with a
+    margin of 1.5 (its :func:`upper_chance` times the classmates at most 2/3 of
+    :data:`MAX_CHANCE`); at least :data:`CHANCE_SAMPLES`.
+
+    >>> samples_for(3), samples_for(39)
+    (1000, 3162)
+    >>> improbable(upper_chance(0, samples_for(39)), 39)
+    True
+    """
+    return max(CHANCE_SAMPLES, math.ceil(1.5 * (_Z * _Z * max(1, classmates) / MAX_CHANCE
+                                                - _Z * _Z)))
+
+
 def improbable(p: float, classmates: int) -> bool:
     """Is a match with chance ``p``, among ``classmates`` keys it could have matched,
     evidence? (at most :data:`MAX_CHANCE` that any of them matches by luck)
@@ -148,29 +183,32 @@ def _numbers(student: str, result: Result, source: str, theirs: Variant, weigh,
                     if g in mine and mine[g].points < mine[g].max_points)
     if not matched:
         return []
-    p = weigh(matched)
+    accepting, samples = weigh(matched)
+    p = upper_chance(accepting, samples)
     if not improbable(p, classmates):
         return []
     parts = ", ".join(f"{g} {mine[g].points:g}/{mine[g].max_points:g}" for g in matched)
-    luck = (f"{round(p * CHANCE_SAMPLES)} of {CHANCE_SAMPLES} keys drawn at random accept "
-            f"these values: one of {classmates} classmates by luck at most {p * classmates:.1%}"
-            if p else f"no key of {CHANCE_SAMPLES} drawn at random accepts these values")
+    some = f"{accepting} of {samples} keys" if accepting else f"no key of {samples}"
+    luck = (f"{some} drawn at random {'accept' if accepting else 'accepts'} these values: one "
+            f"of {classmates} classmates by luck at most {p * classmates:.1%}")
     return [Pair(student, source, "numbers",
                  f"{parts} for their own numbers, full marks for {source}'s; {luck}")]
 
 
-def _weigher(course: Course, assignment: str, exported: dict, keys: list[Variant]):
-    """``weigh(grade_ids)``: the chance of ``exported`` on those parts together, computed once
-    per set and only when a match asks for it (the random keys are made on first use, into
-    ``keys``)."""
-    chances: dict[tuple[str, ...], float] = {}
+def _weigher(course: Course, assignment: str, exported: dict, keys: list[Variant],
+             samples: int):
+    """``weigh(grade_ids)``: how many of ``samples`` random keys accept ``exported`` on those
+    parts together, and ``samples``; computed once per set and only when a match asks for it
+    (the random keys are made on first use, into ``keys``)."""
+    counts: dict[tuple[str, ...], tuple[int, int]] = {}
 
-    def weigh(grade_ids: tuple[str, ...]) -> float:
-        if grade_ids not in chances:
+    def weigh(grade_ids: tuple[str, ...]) -> tuple[int, int]:
+        if grade_ids not in counts:
             if not keys:
-                keys.extend(random_keys(course, assignment))
-            chances[grade_ids] = chance(exported, grade_ids, keys)
-        return chances[grade_ids]
+                keys.extend(random_keys(course, assignment, samples))
+            counts[grade_ids] = (round(chance(exported, grade_ids, keys) * len(keys)),
+                                 len(keys))
+        return counts[grade_ids]
 
     return weigh
 
@@ -183,8 +221,9 @@ def report(course: Course, assignment: str) -> list[Pair]:
     variants = {s: course.stored_variant(assignment, s) for s in results}
     keys: list[Variant] = []
     pairs = []
+    samples = samples_for(len(results) - 1)
     for student, result in results.items():
-        weigh = _weigher(course, assignment, result.exported, keys)
+        weigh = _weigher(course, assignment, result.exported, keys, samples)
         for source in results:
             if source != student:
                 pairs += _numbers(student, result, source, variants[source], weigh,

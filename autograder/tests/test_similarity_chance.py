@@ -62,20 +62,36 @@ def test_a_classmates_numbers_are_listed_against_that_classmate_alone(course):
     pairs = similarity.report(course, B)
     assert [(p.student, p.source, p.kind) for p in pairs] == [("s00", "s07", "numbers")]
     evidence = pairs[0].evidence
-    assert all(f"test_{k}" in evidence for k in _own(course, "s07", B))
+    # every part the copy loses for s00's own numbers is named (a part the copy still earns
+    # for s00's own, by follow-through from the copied n_r with a common J_m, is not:
+    # TEST_SEED=1 drew one)
+    own = checks.grade(course.stored_variant(B, "s00"), _own(course, "s07", B), {}, {})
+    lost = [p.grade_id for p in own if p.points < p.max_points]
+    assert lost and all(f"{g} 0/" in evidence for g in lost), evidence
     assert "drawn at random" in evidence
 
 
 def test_radii_on_a_coarse_grid_are_no_evidence_in_a_class_of_40(course):
+    """A pair of radii that many arms share is no evidence, even handed in by a copier.
+
+    The source is the classmate (of the first ten with a hole) whose radii the most random arms
+    share: a pair of a given class member may be rare (then a copy of it is evidence, rightly
+    listed: TEST_SEED=1680729951 drew such a source when it was the first one), so the test
+    takes a common one, and checks it is common before it asks the report."""
     for s in CLASS:
         _hand_in(course, s, _own(course, s))
     mine = _own(course, "s00")
-    source = next(s for s in CLASS[1:] if _own(course, s)["R_in"] > 0
-                  and all(_own(course, s)[k] != mine[k] for k in ("R_in", "R_out")))
-    _hand_in(course, "s00", {**mine, **{k: _own(course, source)[k]
-                                        for k in ("R_in", "R_out", "hole")}})
-    # about 1 % of arms share a pair of radii (measured on 3000 variants): with 39 classmates
-    # one of them matches by luck a third of the time, so no pair is listed
+    keys = similarity.random_keys(course, A)
+    parts = ("test_R_in", "test_R_out", "test_hole")
+    candidates = [s for s in CLASS[1:] if _own(course, s)["R_in"] > 0
+                  and all(_own(course, s)[k] != mine[k] for k in ("R_in", "R_out"))][:10]
+    copied = {s: {**mine, **{k: _own(course, s)[k] for k in ("R_in", "R_out", "hole")}}
+              for s in candidates}
+    source = max(candidates, key=lambda s: similarity.chance(copied[s], parts, keys))
+    # about 1 % of arms share a common pair of radii (measured on 3000 variants): with 39
+    # classmates one of them matches by luck a third of the time, so no pair is listed
+    assert similarity.chance(copied[source], parts, keys) * 39 > similarity.MAX_CHANCE
+    _hand_in(course, "s00", copied[source])
     assert similarity.report(course, A) == []
 
 
@@ -99,3 +115,20 @@ def test_the_chance_of_a_verdict_is_about_a_half_and_of_two_radii_small(course):
     holed = next(k.answers for k in keys if k.answers["R_in"] > 0)
     both = similarity.chance(holed, ("test_R_in", "test_R_out"), keys)
     assert both <= similarity.MAX_CHANCE, both
+
+
+def test_a_match_one_sampled_key_accepts_is_not_listed_in_a_class_of_40(course, monkeypatch):
+    """The chance is the sample's upper 95 % bound: one key in the sample accepting the values
+    (a point estimate of 1 in 3162, which would be listed among 39 classmates) may be 1 in
+    700 (not listed); none of them accepting is still evidence."""
+    n = similarity.samples_for(39)
+    assert similarity.improbable(1 / n, 39)  # the point estimate would list it
+    assert not similarity.improbable(similarity.upper_chance(1, n), 39)
+    assert similarity.improbable(similarity.upper_chance(0, n), 39)
+    for s in CLASS:
+        _hand_in(course, s, _own(course, s, B), B)
+    _hand_in(course, "s00", _own(course, "s07", B), B)
+    monkeypatch.setattr(similarity, "chance", lambda exported, ids, keys: 1 / len(keys))
+    assert similarity.report(course, B) == []
+    monkeypatch.setattr(similarity, "chance", lambda exported, ids, keys: 0.0)
+    assert ("s00", "s07") in [(p.student, p.source) for p in similarity.report(course, B)]
