@@ -32,7 +32,7 @@ import numpy as np
 from . import checks, deadlines, notebooks, registry
 from .course import Course, CourseError, write_bytes, write_json
 from .deadlines import STAMP_FORMAT
-from .execution import Limits, RunResult, SandboxUnavailable, run_notebook, sandbox_status
+from .execution import Limits, RunResult, SandboxUnavailable, require_sandbox, run_notebook
 from .protocol import PartResult, Plan, Variant
 from .results import CellRecord, Result, Status
 from .settings import (
@@ -396,9 +396,7 @@ def grade(
 
     registry.get(assignment)
     if sandbox:
-        works, why = sandbox_status()
-        if not works:
-            raise SandboxUnavailable(why)
+        require_sandbox()
     course.ensure_master(assignment)
     owner = owner_name()
     names = sorted(set(students)) if students is not None else submitted_students(course,
@@ -450,9 +448,7 @@ def run_leased(course: Course, lease: StoreJob, *, sandbox: bool = True,
     caller gives the job back); the student's never does."""
     version = course.store.version(lease.version_id)
     if sandbox:
-        works, why = sandbox_status()
-        if not works:
-            raise SandboxUnavailable(why)
+        require_sandbox()
     course.ensure_master(version.assignment)
     prepared, failed = _prepare_all(course, version.assignment, [(version.student, version)])
     if failed:  # e.g. no longer a valid student id: stored as that error, never recorded

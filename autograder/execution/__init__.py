@@ -2,12 +2,12 @@
 
 This layer knows nothing of solvers, assignments or gradebooks. Use :func:`run_notebook` for
 one notebook, :func:`run_notebooks` for many in parallel, and :func:`sandbox_status` to learn
-whether bubblewrap works on this machine.
+whether bubblewrap works on this machine (:func:`require_sandbox` raises if it does not).
 """
 
 from .results import CellOutcome, Limits, RunResult
 from .runner import run_notebook, run_notebooks
-from .sandbox import SandboxUnavailable, sandbox_status
+from .sandbox import SandboxUnavailable, require_sandbox, sandbox_status
 
 __all__ = [
     "CellOutcome",
@@ -16,5 +16,6 @@ __all__ = [
     "SandboxUnavailable",
     "run_notebook",
     "run_notebooks",
+    "require_sandbox",
     "sandbox_status",
 ]

@@ -339,3 +339,11 @@ def sandbox_status(bwrap: str | None = None) -> tuple[bool, str]:
     if not result[0]:
         _probe.cache_clear()
     return result
+
+
+def require_sandbox() -> None:
+    """Raise SandboxUnavailable, saying why, unless bubblewrap works here (the one check every
+    sandboxed entry point makes before a student's code may run)."""
+    works, why = sandbox_status()
+    if not works:
+        raise SandboxUnavailable(why)

@@ -226,13 +226,13 @@ def test_collect_notebook_and_lms_zip(tmp_path, capsys):
 
 
 def test_grade_refuses_without_sandbox(tmp_path, capsys, monkeypatch):
-    import autograder.grading as grading
+    from autograder.execution import sandbox
 
     course = Course(tmp_path / "c")
     course.release("transmission", ["s1"])
     handin.submit(course, "transmission", "s1",
                   course.release_path("transmission", "s1").read_bytes())
-    monkeypatch.setattr(grading, "sandbox_status", lambda: (False, "bwrap: no permission"))
+    monkeypatch.setattr(sandbox, "sandbox_status", lambda: (False, "bwrap: no permission"))
     code, _, err = _cli(capsys, "--course", course.root, "grade", "transmission")
     assert code == 1 and "refusing" in err and "--unsafe-no-sandbox" in err
     assert not course.results_path("transmission", "s1").exists()

@@ -14,7 +14,8 @@ import time
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_raw_cell
 
-from autograder.execution import Limits, RunResult, run_notebook, run_notebooks, runner
+from autograder.execution import Limits, RunResult, life, run_notebook, run_notebooks, runner
+from autograder.execution.channels import Channels
 from autograder.execution.kernel import Kernel
 
 pytestmark = pytest.mark.slow  # real (unsandboxed) kernels, one per test
@@ -116,7 +117,7 @@ def test_a_cell_failing_only_when_replayed_is_dropped_from_later_replays(tmp_pat
 
 
 def test_restarts_are_bounded_and_the_exports_still_get_a_kernel(tmp_path, monkeypatch):
-    monkeypatch.setattr(runner, "MAX_RESTARTS", 2)
+    monkeypatch.setattr(life, "MAX_RESTARTS", 2)
     log = tmp_path / "log"
     die = "import os\nos._exit(1)"
     nb = _logging_nb(
@@ -233,14 +234,14 @@ def test_zero_code_cells_and_non_code_cells_with_outputs():
 def test_an_internal_error_in_one_item_does_not_lose_the_others(monkeypatch):
     good = new_notebook(cells=[new_code_cell("v = 1")])
     bad = new_notebook(cells=[new_code_cell("v = 2")], metadata={"boom": True})
-    real_go = runner._Run.go
+    real_go = runner.Runner.go
 
     def go(self):  # a fault inside the runner, for one notebook only
-        if self.cells[0][1] == "v = 2":
+        if self.state.cells[0][1] == "v = 2":
             raise RuntimeError("disk full")
         return real_go(self)
 
-    monkeypatch.setattr(runner._Run, "go", go)
+    monkeypatch.setattr(runner.Runner, "go", go)
     real_run = runner.run_notebook
 
     def run(nb, **kw):  # a fault that escapes run_notebook itself
@@ -263,10 +264,10 @@ def test_an_internal_error_in_one_item_does_not_lose_the_others(monkeypatch):
 def test_a_shell_channel_libzmq_gave_up_on_cannot_hang_the_grader(monkeypatch):
     # As if reconnecting were impossible: a DEALER with a terminated connection blocks in
     # send() forever unless the send has a timeout; the cell's deadline must still end it.
-    monkeypatch.setattr(runner, "MAX_RESTARTS", 0)
-    real_replace = Kernel._replace
+    monkeypatch.setattr(life, "MAX_RESTARTS", 0)
+    real_replace = Channels._replace
     monkeypatch.setattr(
-        Kernel,
+        Channels,
         "_replace",
         lambda self, ch, mon: None if ch == "shell" else real_replace(self, ch, mon),
     )

@@ -144,3 +144,21 @@ def test_the_command_line_binds_read_only_all_it_binds_but_the_socket_directory(
             binds["rw"].append(args[i + 2])
     assert sorted(binds["ro"]) == sorted(_read_only_roots())
     assert binds["rw"] == [ipc_dir]
+
+
+def test_each_check_of_the_layer_is_written_once():
+    """Issue 20, item 4: "sandbox unavailable" is decided in sandbox.require_sandbox only, and
+    a run's processes are found by uid in processes.uid_processes only (sandbox.allocate_uid
+    scans every uid on the machine, a different question)."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    sources = {p.relative_to(root).as_posix(): p.read_text() for p in root.rglob("*.py")
+               if "tests" not in p.parts}
+    raising = sorted(n for n, text in sources.items()
+                     if re.search(r"raise SandboxUnavailable\(", text))
+    assert raising == ["execution/sandbox.py"], raising
+    scanning = {n: len(re.findall(r"process_iter\(", text)) for n, text in sources.items()}
+    assert {n: c for n, c in scanning.items() if c} == {"execution/processes.py": 1,
+                                                        "execution/sandbox.py": 1}
