@@ -1,23 +1,31 @@
 """``make bench-grade``: variants generated per second, and seconds per graded submission over
 a batch of 100 mixed submissions (25 per assignment: honest, wrong, untouched, and hostile ones
 from :data:`autograder.tests.fixtures.attacks.ATTACKS` for the assignments that have them),
-sandbox on, beside plain nbgrader autograde (its Python API, executing the notebooks) in the
-same run.
+sandbox on, beside plain nbgrader autograde (its Python API, executing the notebooks) on the
+same non-hostile submissions in the same run, and their ratio; then the feedback pages (where
+the drawings are made) per page.
+
+``python -m autograder.tests.bench_grade --phases`` instead prints where a submission's time
+goes (kernel start, the run, recording, checks, writes) over 30 honest submissions of each
+exercise, as a table.
 
 Plain nbgrader runs only the non-hostile submissions: it has no sandbox, and the hostile ones
 (fork and memory bombs, leftovers, 50 MB floods) must not run unsandboxed on this machine."""
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 import sys
 import tempfile
+import threading
 import time
 import warnings
 from pathlib import Path
+from typing import Any
 
-from autograder import grading, handin, notebooks, registry
+from autograder import feedback, grading, handin, notebooks, registry
 from autograder.course import Course
 from autograder.execution import sandbox_status
 from autograder.tests.fixtures.attacks import ATTACKS, attack_bytes
@@ -94,33 +102,133 @@ def _plain_nbgrader(course: Course, students: dict[str, list[str]]) -> float:
     return (time.perf_counter() - start) / n
 
 
+#: The phases of one submission, and the function each one's time is taken around.
+PHASES = (
+    ("prepare: rebuild, probe plan", grading, "prepare"),
+    ("kernel start: bwrap + ipykernel until it answers", None, "start"),
+    ("the run: cells", None, "cells"),
+    ("the run: exports", None, "exports"),
+    ("kernel teardown: kill, reap the uid", None, "close"),
+    ("checks, in the grader", grading, "evaluate"),
+    ("recording: nbgrader autograde", grading, "record_in_gradebook"),
+    ("result file and store writes", grading, "_finish"),
+)
+
+
+_inner = threading.local()  # per thread: seconds the timed calls inside the current one took
+
+
+def _timed(spent: dict[str, list[float]], phase: str, fn: Any) -> Any:
+    """``fn`` with its own wall-clock seconds (those of timed calls inside it left out) added
+    to ``spent[phase]``; the kernel threads time themselves (list.append is thread-safe)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        stack = _inner.__dict__.setdefault("stack", [])
+        stack.append(0.0)
+        start = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            took = time.perf_counter() - start
+            spent[phase].append(took - stack.pop())
+            if stack:
+                stack[-1] += took
+
+    return wrapper
+
+
+def phases(per: int = 30, jobs: int = 2) -> int:
+    """``--phases``: seconds per submission in each phase over ``per`` honest submissions of
+    each exercise, graded with ``jobs`` kernels at a time (the kernels' phases overlap each
+    other and the recording, so they add up to more than the wall clock)."""
+    from autograder.execution import kernel, life
+    from autograder.execution import phases as run_phases
+
+    targets = {"start": (life.KernelLife, "_start"), "cells": (run_phases, "run_cells"),
+               "exports": (run_phases, "run_exports"), "close": (kernel.Kernel, "close")}
+    spent: dict[str, list[float]] = {label: [] for label, _, _ in PHASES}
+    for label, owner, name in PHASES:
+        owner, name = (owner, name) if owner is not None else targets[name]
+        setattr(owner, name, _timed(spent, label, getattr(owner, name)))
+    works, why = sandbox_status()
+    load = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory(prefix="autograder-phases-") as tmp:
+        course = Course(Path(tmp) / "course")
+        ids = [f"s{i:03d}" for i in range(per)]
+        for a in registry.names():
+            course.release(a, ids)
+            for s in ids:
+                nb = fill(course.student_template(a, s), honest(a, course.stored_variant(a, s)))
+                handin.submit(course, a, s, notebooks.dumps(nb))
+        start = time.perf_counter()
+        n = 0
+        for a in registry.names():
+            n += len(grading.grade(course, a, ids, jobs=jobs, sandbox=works))
+        wall = (time.perf_counter() - start) / n
+    mode = "sandbox on" if works else f"SANDBOX OFF ({why})"
+    print(f"{n} honest submissions ({per} per exercise), {mode}, --jobs {jobs}, load average "
+          f"{load:.1f} at the start and {os.getloadavg()[0]:.1f} at the end")
+    total = sum(sum(v) for v in spent.values())
+    print("| phase | s per submission | share |\n| --- | --- | --- |")
+    for label, _, _ in PHASES:
+        print(f"| {label} | {sum(spent[label]) / n:.3f} | {sum(spent[label]) / total:.0%} |")
+    print(f"| wall clock, all phases overlapped | {wall:.3f} | |")
+    return 0
+
+
+def _grade_timed(course: Course, batches: dict[str, list[str]], jobs: int,
+                 sandbox: bool) -> tuple[float, list[Any]]:
+    """Wall-clock seconds per submission of ``grade`` over each assignment's ``batches``."""
+    start = time.perf_counter()
+    records = []
+    for a, ids in batches.items():
+        if ids:
+            records += grading.grade(course, a, ids, jobs=jobs, sandbox=sandbox)
+    return (time.perf_counter() - start) / max(1, len(records)), records
+
+
 def main() -> int:
+    if "--phases" in sys.argv:
+        return phases()
     works, why = sandbox_status()
     jobs = os.cpu_count() or 1
+    print(f"load average at the start: {os.getloadavg()[0]:.1f} ({os.cpu_count()} cores)")
     print(f"variants generated per second: {bench_variants():.0f}")
     with tempfile.TemporaryDirectory(prefix="autograder-bench-") as tmp:
         course = Course(Path(tmp) / "course")
         students, plain_ids = _submissions(course, BATCH // 4)
-        start = time.perf_counter()
-        records = []
-        for a, ids in students.items():
-            records += grading.grade(course, a, ids, jobs=jobs, sandbox=works)
-        ours = (time.perf_counter() - start) / len(records)
+        # The submissions plain nbgrader runs too, timed on their own: the same set for both.
+        ours, records = _grade_timed(course, plain_ids, jobs, works)
+        hostile_ids = {a: [s for s in ids if s not in plain_ids[a]] for a, ids in students.items()}
+        hostile_s, hostile_records = _grade_timed(course, hostile_ids, jobs, works)
+        records += hostile_records
         recording = sum((r.record_seconds or 0) for r in records) / len(records)
         kernel = sum((r.seconds or 0) for r in records) / len(records)
-        hostile = sum(len(students[a]) - len(plain_ids[a]) for a in students)
+        hostile = len(hostile_records)
         statuses: dict[str, int] = {}
         for r in records:
             statuses[str(r.status)] = statuses.get(str(r.status), 0) + 1
+        start = time.perf_counter()
+        pages = sum(len(feedback.generate(course, a)) for a in students)
+        drawing = (time.perf_counter() - start) / pages
         plain = _plain_nbgrader(course, plain_ids)
     mode = "sandbox on" if works else f"SANDBOX OFF ({why})"
+    same = len(records) - hostile
     print(f"graded submissions: {len(records)} ({BATCH // 4} per assignment, {hostile} hostile), "
           f"{mode}, {jobs} jobs")
     print("  statuses: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())))
-    print(f"  this grader:            {ours:.2f} s per submission (wall clock; per submission "
-          f"{kernel:.2f} s in its kernel, {recording:.2f} s recording through nbgrader)")
+    print(f"  this grader:              {ours:.2f} s per submission (wall clock, the {same} "
+          "non-hostile submissions)")
     print(f"  plain nbgrader autograde: {plain:.2f} s per submission (Python API, unsandboxed, "
-          f"the {len(records) - hostile} non-hostile submissions)")
+          "serial, the same submissions)")
+    print(f"  ratio: {plain / ours:.1f}x faster than plain nbgrader (target 4x, hoped 6x)")
+    print(f"  the {hostile} hostile submissions: {hostile_s:.2f} s per submission (their "
+          "timeouts and limits included)")
+    print(f"  per submission, all {len(records)}: {kernel:.2f} s in its kernel, {recording:.2f} s "
+          "recording through nbgrader")
+    print(f"  feedback pages with the drawings: {drawing:.2f} s per page ({pages} pages)")
+    print(f"load average at the end: {os.getloadavg()[0]:.1f}")
     return 0
 
 
