@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 JB     := $(VENV)/bin/jupyter-book
 
-.PHONY: setup system-packages practice book book-force lint test test-fast bench-book bench-grade bench-server bench-cli clean
+.PHONY: setup system-packages practice book book-force lint test test-fast bench-book bench-grade bench-term bench-server bench-cli clean
 
 setup: $(STAMP)
 
@@ -51,6 +51,9 @@ bench-book: setup
 
 bench-grade: setup
 	$(PY) -m autograder.tests.bench_grade
+
+bench-term: setup
+	$(PY) -m autograder.tests.bench_term
 
 bench-server: setup
 	$(PY) -m autograder.server.tests.bench_server
