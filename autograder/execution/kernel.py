@@ -112,6 +112,7 @@ class Kernel:
         return True
 
     def lock_files(self) -> None:
+        """The socket directory becomes read-only for the kernel's uid."""
         os.chmod(self.ipc_dir, 0o555)
 
     def alive(self) -> bool:

@@ -59,6 +59,8 @@ class KernelProcess:
         Where its stdout and stderr go (read back by :meth:`log_tail`).
     uid
         The run's own uid when sandboxed, else None.
+    cwd, env
+        The working directory (None: bwrap sets it inside) and the whole environment.
     """
 
     def __init__(self, argv: list[str], log_path: str, *, uid: int | None,
