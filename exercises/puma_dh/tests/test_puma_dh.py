@@ -29,7 +29,7 @@ from autograder.course import Course
 from autograder.variants import exam_variant, make_variant
 from solutions import dh, dh_frames
 
-from .fixtures.samples import load_samples
+from autograder.tests.fixtures.samples import load_samples
 
 EXERCISE = registry.get("puma_dh")
 SAMPLES = load_samples(EXERCISE.folder)
