@@ -69,6 +69,8 @@ latex:
 sphinx:
   local_extensions:
     book_assets: book/_ext
+    mathml: book/_ext
+    icons: book/_ext
   config:
     # Jupyter Book's default list minus sphinx_thebe (no live code, no CDN) and intersphinx;
     # sphinx_comments stays (Jupyter Book always sets its config) but is off (html.comments).
@@ -82,7 +84,10 @@ sphinx:
       - sphinx_design
       - sphinx_book_theme
       - book_assets
+      - mathml
+      - icons
     html_static_path: [book/_static]
+    html_math_renderer: mathml       # book/_ext/mathml.py: MathML at build time, no MathJax
     html_copy_source: false           # hidden cells would leak in _sources
     html_show_sourcelink: false
     html_context:

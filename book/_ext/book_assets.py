@@ -1,11 +1,11 @@
 """Local Sphinx extension: the site's JavaScript, served from ``_static`` (never a CDN).
 
-- MathJax 3 (``tex-chtml`` and the few files it loads lazily: its woff-v2 fonts, TeX
-  extensions for ``autoload``) is copied from the PyPI package ``django-static-mathjax`` and
-  ``mathjax_path`` points at it.
+- No math engine: the maths are MathML written at build time (``mathml.py`` beside this
+  file, issue 20), typeset in the Latin Modern Math subset that ``book.css`` names.
 - meshcat's viewer bundle (``main.min.js``, 853 KB, with its licence files) is copied once to
-  ``_static/meshcat/``; it and the scene loader ``meshcat-scenes.js`` are added only to pages
-  whose body holds a scene (a page without one does not download the bundle).
+  ``_static/meshcat/``; the scene loader ``meshcat-scenes.js`` is added only to pages whose
+  body holds a scene, and loads the bundle when the first scene nears the viewport (a reader
+  who never scrolls to one does not download it).
 - Notebook kernels started by the build see ``ROBOTICS1_SCENES=site``, so
   :func:`solutions.scene.show` emits the small site fragment rather than a standalone iframe.
 - jupyter-cache keys a notebook on its own cells only, so a change in ``solutions/`` would
@@ -28,8 +28,6 @@ Relative ``_static/...`` URLs are written by Sphinx, so the site works over http
 
 Example
 -------
->>> sorted(str(p) for p in mathjax_files())[:2]
-['a11y/assistive-mml.js', 'input/tex/extensions/action.js']
 >>> [p.name for p in MESHCAT_FILES]
 ['main.min.js', 'main.min.js.LICENSE.txt', 'main.min.js.THIRD_PARTY_LICENSES.json']
 """
@@ -44,18 +42,10 @@ import shutil
 from pathlib import Path
 from urllib.parse import unquote
 
-import mathjax
 import meshcat
 from sphinx.application import Sphinx
 from sphinx.config import Config
 from sphinx.errors import ConfigError
-
-MATHJAX_ROOT = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
-MATHJAX_ENTRY = "tex-chtml.js"
-# What tex-chtml.js may load on its own: fonts (CSS @font-face), autoloaded TeX packages and the
-# assistive-MathML module the default menu settings enable.
-MATHJAX_DIRS = ("output/chtml/fonts/woff-v2", "input/tex/extensions")
-MATHJAX_EXTRA = ("a11y/assistive-mml.js",)
 
 MESHCAT_DIST = Path(meshcat.__file__).parent / "viewer" / "dist"
 MESHCAT_FILES = tuple(
@@ -71,18 +61,6 @@ HIDDEN_CELL_SUMMARY = '<summary aria-label="Toggle hidden content">'
 DOWNLOAD_LINK = re.compile(r'(<a class="reference download[^"]*" )download="" (href="([^"]+)")')
 
 
-def mathjax_files() -> list[Path]:
-    """The MathJax files the site ships, relative to :data:`MATHJAX_ROOT`."""
-    files = [Path(MATHJAX_ENTRY), *map(Path, MATHJAX_EXTRA)]
-    for d in MATHJAX_DIRS:
-        files += sorted(p.relative_to(MATHJAX_ROOT) for p in (MATHJAX_ROOT / d).rglob("*.js"))
-        files += sorted(p.relative_to(MATHJAX_ROOT) for p in (MATHJAX_ROOT / d).rglob("*.woff"))
-    missing = [f for f in files if not (MATHJAX_ROOT / f).is_file()]
-    if missing:
-        raise ConfigError(f"django-static-mathjax is missing {missing[:3]} under {MATHJAX_ROOT}")
-    return sorted(set(files))
-
-
 def _copy(src: Path, dst: Path) -> None:
     if dst.is_file() and filecmp.cmp(src, dst, shallow=False):
         return  # unchanged: keep the cached rebuild cheap
@@ -91,8 +69,6 @@ def _copy(src: Path, dst: Path) -> None:
 
 
 def _configure(app: Sphinx, config: Config) -> None:
-    # Sphinx prefixes a path without "://" with _static/ and writes it relative to each page.
-    config.mathjax_path = f"mathjax/{MATHJAX_ENTRY}"
     # Before the theme's own components directory, so ours are found first.
     config.templates_path.insert(0, str(TEMPLATES))
     os.environ[SCENE_ENV] = "site"
@@ -147,9 +123,8 @@ def _page_assets(app: Sphinx, pagename: str, templatename: str, context: dict, d
     if "body" in context:
         context["body"] = named_downloads(context["body"])
     if SCENE_MARKER in context.get("body", ""):
-        # Both deferred: they run in order, after the inline scene registrations have parsed;
-        # priority 400 puts them before MathJax (500), whose typesetting would delay a scene.
-        app.builder.add_js_file("meshcat/main.min.js", priority=400, defer="defer")
+        # Deferred: it runs after the inline scene registrations have parsed, and loads the
+        # viewer bundle itself when the first scene nears the viewport (issue 20).
         app.builder.add_js_file("meshcat-scenes.js", priority=400, defer="defer")
 
 
@@ -157,9 +132,6 @@ def _copy_assets(app: Sphinx, exception: Exception | None) -> None:
     if exception is not None or app.builder.format != "html":
         return
     static = Path(app.outdir) / "_static"
-    for rel in mathjax_files():
-        _copy(MATHJAX_ROOT / rel, static / "mathjax" / rel)
-    _copy(MATHJAX_ROOT.parent / "LICENSE", static / "mathjax" / "LICENSE")
     for src in MESHCAT_FILES:
         _copy(src, static / "meshcat" / src.name)
     _drop_stale_downloads(Path(app.outdir) / "_downloads", app.env.dlfiles)

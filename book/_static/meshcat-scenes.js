@@ -1,10 +1,12 @@
 /* Mounts the meshcat scenes of a page (see solutions/scene.py).
  *
  * Each scene fragment pushes {id, commands} onto window.meshcatScenes while the page parses;
- * this script (loaded with `defer`, after _static/meshcat/main.min.js) builds one
- * MeshCat.Viewer per scene, when the scene nears the viewport, and replays its base64
- * msgpack commands. No fetch/XHR: the site
- * must work from file://, where Chromium blocks them.
+ * this script (loaded with `defer`) builds one MeshCat.Viewer per scene, when the scene nears
+ * the viewport, and replays its base64 msgpack commands. The viewer bundle
+ * (_static/meshcat/main.min.js, 853 KB) is loaded only then, when the first scene comes near
+ * the viewport (issue 20): a reader who never scrolls to a scene never downloads it. It is
+ * added as a <script> element, not fetched: the site must work from file://, where Chromium
+ * blocks fetch/XHR.
  *
  * meshcat's controls (a dat.gui panel) come without labels and, but for its inputs, without
  * keyboard access: labelControls names every checkbox, input and select after the scene node
@@ -21,6 +23,33 @@
 (function () {
   "use strict";
   var queue = (window.meshcatScenes = window.meshcatScenes || []);
+  // The bundle sits beside this script: _static/meshcat-scenes.js -> _static/meshcat/.
+  var here = document.currentScript && document.currentScript.src;
+  var BUNDLE = here ? here.replace(/meshcat-scenes\.js([?#].*)?$/, "meshcat/main.min.js") : "";
+
+  // Runs fn once the viewer bundle is loaded, loading it on the first call.
+  var waiting = [];
+  var loading = false;
+  function withViewer(fn) {
+    if (typeof MeshCat !== "undefined") {
+      fn();
+      return;
+    }
+    waiting.push(fn);
+    if (loading) return;
+    loading = true;
+    var script = document.createElement("script");
+    script.src = BUNDLE;
+    script.onload = function () {
+      var ready = waiting;
+      waiting = [];
+      ready.forEach(function (f) { f(); });
+    };
+    script.onerror = function () {
+      console.error("meshcat-scenes.js: the MeshCat viewer bundle did not load from " + BUNDLE);
+    };
+    document.head.appendChild(script);
+  }
 
   function bytes(b64) {
     var s = atob(b64);
@@ -430,8 +459,10 @@
     }
   }
   function enqueue(scene) {
-    pending.push(scene);
-    schedule();
+    withViewer(function () {
+      pending.push(scene);
+      schedule();
+    });
   }
   var observer = null;
   var byId = {};
@@ -459,10 +490,6 @@
   }
 
   function start() {
-    if (typeof MeshCat === "undefined") {
-      console.error("meshcat-scenes.js: the MeshCat viewer bundle is not loaded");
-      return;
-    }
     queue.forEach(add);
     // Scenes registered after start-up (none in a static page, but be safe).
     queue.push = function (scene) {
