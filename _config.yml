@@ -71,6 +71,7 @@ sphinx:
     book_assets: book/_ext
     mathml: book/_ext
     icons: book/_ext
+    images: book/_ext
   config:
     # Jupyter Book's default list minus sphinx_thebe (no live code, no CDN) and intersphinx;
     # sphinx_comments stays (Jupyter Book always sets its config) but is off (html.comments).
@@ -86,6 +87,7 @@ sphinx:
       - book_assets
       - mathml
       - icons
+      - images
     html_static_path: [book/_static]
     html_math_renderer: mathml       # book/_ext/mathml.py: MathML at build time, no MathJax
     html_copy_source: false           # hidden cells would leak in _sources

@@ -23,6 +23,12 @@
   hidden-input cells lose the ``aria-label`` myst-nb gives them ("Toggle hidden content"),
   so their name is the text they show.
 
+- Issue 20: pydata-sphinx-theme loads Sphinx's search (``searchtools.js``,
+  ``language_data.js`` and the whole ``searchindex.js``, 56 KB) on every page for its
+  search-as-you-type, which is off (``search_as_you_type``); its own script returns before
+  touching them then, and the search dialog submits to ``search.html``, which loads them itself.
+  Once the pages are written, :func:`drop_search_scripts` removes the three from the others.
+
 Relative ``_static/...`` URLs are written by Sphinx, so the site works over http and from
 ``file://`` alike.
 
@@ -58,6 +64,9 @@ TEMPLATES = Path(__file__).parent / "templates"
 # myst-nb's summary of a hidden-input cell: the label hides its visible "Show code cell source".
 HIDDEN_CELL_SUMMARY = '<summary aria-label="Toggle hidden content">'
 # Sphinx's download role: <a class="reference download internal" download="" href="...">.
+SEARCH_SCRIPT = re.compile(
+    r'<script src="[^"]*(?:_static/searchtools\.js|_static/language_data\.js|searchindex\.js)"'
+    r'></script>')
 DOWNLOAD_LINK = re.compile(r'(<a class="reference download[^"]*" )download="" (href="([^"]+)")')
 
 
@@ -128,9 +137,33 @@ def _page_assets(app: Sphinx, pagename: str, templatename: str, context: dict, d
         app.builder.add_js_file("meshcat-scenes.js", priority=400, defer="defer")
 
 
+def drop_search_scripts(html: str) -> str:
+    """Remove the theme's three search scripts from a page (see the module docstring).
+
+    >>> drop_search_scripts('<script src="../_static/searchtools.js"></script>\\n<p>')
+    '\\n<p>'
+    """
+    return SEARCH_SCRIPT.sub("", html)
+
+
+def _drop_search(app: Sphinx) -> None:
+    if app.config.html_theme_options.get("search_as_you_type"):
+        return  # the theme's inline search needs them
+    out = Path(app.outdir)
+    for page in out.rglob("*.html"):
+        rel = page.relative_to(out).as_posix()
+        if rel.startswith("_static/") or rel == "search.html":
+            continue
+        html = page.read_text(encoding="utf-8")
+        dropped = drop_search_scripts(html)
+        if dropped != html:
+            page.write_text(dropped, encoding="utf-8")
+
+
 def _copy_assets(app: Sphinx, exception: Exception | None) -> None:
     if exception is not None or app.builder.format != "html":
         return
+    _drop_search(app)
     static = Path(app.outdir) / "_static"
     for src in MESHCAT_FILES:
         _copy(src, static / "meshcat" / src.name)

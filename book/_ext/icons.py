@@ -9,7 +9,17 @@ the ``<svg>`` the kit would have made (``svg-inline--fa``, the same classes and 
 own ``fontawesome.js`` (its solid set, ``defineIcons("fas", ...)``), so they follow the theme;
 an icon not in it stops the build.
 
-Font Awesome Free's icons are CC BY 4.0: each ``<svg>`` keeps the kit's attribution comment.
+The theme's stylesheet also draws a few icons itself, as characters of Font Awesome's solid
+web font (admonition titles, download links, external links, breadcrumbs: ``--pst-icon-*``),
+and that font is 156 KB. :func:`write_icon_font` subsets the theme's ``fa-solid-900.ttf`` to
+the characters its stylesheets name outside the kit's own ``.fa-*`` classes (which the pages no
+longer use) into ``_static/fonts/fa-solid-subset.woff``; ``book.css`` declares it under the
+kit's family and weight after the theme does, so it is the face the browser loads. The kit's
+``.fa-*`` rules themselves are dropped from the output's copy of the theme's stylesheet
+(:func:`trim_theme_css`).
+
+Font Awesome Free's icons are CC BY 4.0 and its font SIL OFL 1.1: each ``<svg>`` keeps the kit's
+attribution comment, and the subset keeps the font's name table (copyright and licence).
 
 Example
 -------
@@ -28,11 +38,18 @@ import re
 from pathlib import Path
 
 import pydata_sphinx_theme
+from fontTools import subset
 from sphinx.application import Sphinx
 from sphinx.errors import ExtensionError
 
-KIT = (Path(pydata_sphinx_theme.__file__).parent / "theme" / "pydata_sphinx_theme" / "static"
-       / "scripts" / "fontawesome.js")
+THEME_STATIC = (Path(pydata_sphinx_theme.__file__).parent / "theme" / "pydata_sphinx_theme"
+                / "static")
+KIT = THEME_STATIC / "scripts" / "fontawesome.js"
+SOLID_FONT = THEME_STATIC / "vendor" / "fontawesome" / "webfonts" / "fa-solid-900.ttf"
+ICON_FONT = Path("_static") / "fonts" / "fa-solid-subset.woff"  # in the output
+# The kit's own icon classes, e.g. .fa-bell:before,.fa-bell-o:before{content:"\f0f3"}.
+KIT_CLASS_RULE = re.compile(r'(?:\.fa-[\w-]+:{1,2}(?:before|after),?)+\{content:[^}]*\}')
+PRIVATE_USE = re.compile(r'\\(f[0-9a-f]{3})|([\ue000-\uf8ff])')
 # An icon element as the theme's templates write it: empty, with fa-solid among its classes.
 ICON = re.compile(r'<(i|span) class="([^"]*\bfa-solid\b[^"]*)"([^>]*)>\s*</\1>')
 # The solid set's definitions in the kit: name:[width,height,[aliases],"unicode","path"].
@@ -74,6 +91,47 @@ def inline_icons(html: str, icons: dict[str, tuple[int, int, str]]) -> str:
     return ICON.sub(svg, html)
 
 
+def css_icon_characters(css: str) -> set[int]:
+    """The Font Awesome characters a stylesheet draws itself (outside the kit's classes).
+
+    >>> sorted(map(hex, css_icon_characters(
+    ...     '.fa-bell:before{content:"\\\\f0f3"} :root{--pst-icon-x:"\\uf019"}'
+    ...     ' .toc:after{content:"\\\\f107"}')))
+    ['0xf019', '0xf107']
+    """
+    rest = KIT_CLASS_RULE.sub("", css)
+    return {int(m.group(1), 16) if m.group(1) else ord(m.group(2))
+            for m in PRIVATE_USE.finditer(rest)}
+
+
+def write_icon_font(outdir: Path) -> Path:
+    """Subset the theme's solid Font Awesome font to what its stylesheets draw."""
+    static = outdir / "_static"
+    chars: set[int] = set()
+    for css in sorted(static.rglob("*.css")):
+        chars |= css_icon_characters(css.read_text(encoding="utf-8"))
+    if not chars:
+        raise ExtensionError("icons: no Font Awesome character in the theme's stylesheets")
+    out = outdir / ICON_FONT
+    out.parent.mkdir(parents=True, exist_ok=True)
+    subset.main([str(SOLID_FONT), "--unicodes=" + ",".join(f"U+{c:04X}" for c in sorted(chars)),
+                 "--flavor=woff", "--no-hinting", f"--output-file={out}"])
+    return out
+
+
+def trim_theme_css(outdir: Path) -> int:
+    """Drop the kit's ``.fa-*:before{content:...}`` rules (86 KB of the theme's 397 KB
+    stylesheet) from the output's copy: no page has an element drawn by them any more.
+    Returns the bytes removed."""
+    css = outdir / "_static" / "styles" / "pydata-sphinx-theme.css"
+    if not css.is_file():
+        return 0
+    text = css.read_text(encoding="utf-8")
+    trimmed = KIT_CLASS_RULE.sub("", text)
+    css.write_text(trimmed, encoding="utf-8")
+    return len(text.encode()) - len(trimmed.encode())
+
+
 def _write_icons(app: Sphinx, exception: Exception | None) -> None:
     if exception is not None or app.builder.format != "html":
         return
@@ -84,6 +142,8 @@ def _write_icons(app: Sphinx, exception: Exception | None) -> None:
         html = page.read_text(encoding="utf-8")
         if "fa-solid" in html:
             page.write_text(inline_icons(html, solid_icons()), encoding="utf-8")
+    write_icon_font(out)
+    trim_theme_css(out)
 
 
 def setup(app: Sphinx) -> dict:

@@ -23,10 +23,13 @@ Anything still outside MathML Core, an unknown command (latex2mathml keeps ``\\f
 a stray ``&`` or a line break is a build warning naming the page and line (the build runs with
 ``--warningiserror``): raw TeX never ships.
 
-Display maths are typeset in Latin Modern Math (``_static/fonts/latinmodern-math.woff``, a
-subset made by ``book/_tools/math_font.py``; GUST font licence beside it), which has the OpenType
-MATH table that Chromium needs to stretch brackets, roots and fraction bars; a page without
-maths never requests it (a ``@font-face`` loads on first use).
+The maths are typeset in a subset of Latin Modern Math (``book/_static/fonts/robotics1-math.woff``,
+made by ``book/_tools/math_font.py``; GUST font licence beside it), which has the OpenType MATH
+table that Chromium needs to stretch brackets, roots and fraction bars. Once the pages are
+written, :func:`write_site_font` cuts it down again to the characters the site's MathML holds
+(with the italic letters Chromium draws a one-letter ``<mi>`` in, and, through the MATH table,
+their larger sizes), about a third of its size; a page without maths never requests it (a
+``@font-face`` loads on first use).
 
 Example
 -------
@@ -43,6 +46,7 @@ from importlib.metadata import version
 from pathlib import Path
 
 from docutils import nodes
+from fontTools import subset
 from latex2mathml.converter import convert
 from sphinx.application import Sphinx
 from sphinx.config import Config
@@ -365,6 +369,68 @@ def visit_displaymath(self, node: nodes.math_block) -> None:
     raise nodes.SkipNode
 
 
+FONT = Path("_static") / "fonts" / "robotics1-math.woff"  # in the sources and the output
+MATH_ELEMENT = re.compile(r"<math\b.*?</math>", re.DOTALL)
+# Always kept: printable ASCII and Latin-1 (for \text).
+ALWAYS = "U+0020-007E,U+00A0-00FF"
+# The layout features the maths need (as book/_tools/math_font.py keeps).
+FEATURES = "ssty,flac,dtls,ccmp,kern"
+# Unicode's mathematical italic for the letters Chromium draws a one-letter <mi> in (MathML
+# Core's "italic" text transform): the Latin and Greek letters and a few symbols.
+ITALIC_SPECIAL = {"h": 0x210E, "ı": 0x1D6A4, "ȷ": 0x1D6A5, "∇": 0x1D6FB, "∂": 0x1D715,
+                  "ϵ": 0x1D716, "ϑ": 0x1D717, "ϰ": 0x1D718, "ϕ": 0x1D719, "ϱ": 0x1D71A,
+                  "ϖ": 0x1D71B}
+
+
+def italic(c: str) -> int | None:
+    """The mathematical italic code point of a letter, or None.
+
+    >>> [hex(italic(c)) for c in "ahAθ"], italic("1")
+    (['0x1d44e', '0x210e', '0x1d434', '0x1d703'], None)
+    """
+    o = ord(c)
+    if c in ITALIC_SPECIAL:
+        return ITALIC_SPECIAL[c]
+    for first, last, base in ((0x61, 0x7A, 0x1D44E), (0x41, 0x5A, 0x1D434),
+                              (0x3B1, 0x3C9, 0x1D6FC), (0x391, 0x3A9, 0x1D6E2)):
+        if first <= o <= last:
+            return base + o - first
+    return None
+
+
+def math_characters(html: str) -> set[str]:
+    """The characters inside the ``<math>`` elements of a page.
+
+    >>> sorted(math_characters('<p>x</p><math display="inline"><mi>θ</mi><mo>≤</mo></math>'))
+    ['θ', '≤']
+    """
+    chars: set[str] = set()
+    for m in MATH_ELEMENT.finditer(html):
+        text = re.sub(r"<[^>]+>", "", m.group(0))
+        chars |= set(text.replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&"))
+    return chars
+
+
+def write_site_font(srcdir: Path, outdir: Path) -> Path:
+    """Write the output's maths font: the sources' subset cut to what the pages use."""
+    chars: set[str] = set()
+    for page in outdir.rglob("*.html"):
+        chars |= math_characters(page.read_text(encoding="utf-8"))
+    points = {ord(c) for c in chars} | {i for i in map(italic, chars) if i is not None}
+    unicodes = ",".join([ALWAYS, *(f"U+{p:04X}" for p in sorted(points))])
+    out = outdir / FONT
+    out.parent.mkdir(parents=True, exist_ok=True)
+    subset.main([str(srcdir / "book" / FONT), f"--unicodes={unicodes}",
+                 f"--layout-features={FEATURES}", "--no-hinting",
+                 "--flavor=woff", f"--output-file={out}"])
+    return out
+
+
+def _write_font(app: Sphinx, exception: Exception | None) -> None:
+    if exception is None and app.builder.format == "html":
+        write_site_font(Path(app.srcdir), Path(app.outdir))
+
+
 def renderer_digest() -> str:
     """What the pages' MathML depends on besides their TeX: this file and latex2mathml."""
     h = hashlib.sha256(Path(__file__).read_bytes())
@@ -384,4 +450,5 @@ def setup(app: Sphinx) -> dict:
     app.add_html_math_renderer(RENDERER, (visit_math, None), (visit_displaymath, None))
     app.add_config_value("mathml_digest", "", "html")
     app.connect("config-inited", _configure)
+    app.connect("build-finished", _write_font)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}
