@@ -34,7 +34,7 @@ their larger sizes), about a third of its size; a page without maths never reque
 Example
 -------
 >>> tex_to_mathml(r"\\operatorname{atan2}(y, x)", display=False)  # doctest: +ELLIPSIS
-'<math display="inline"><mrow><mi>atan2</mi><mo stretchy="false">(</mo>...'
+'<math display="inline" alttext="\\\\operatorname{atan2}(y, x)"><mrow><mi>atan2</mi>...'
 """
 
 from __future__ import annotations
@@ -321,18 +321,30 @@ def tex_to_mathml(tex: str, display: bool) -> str:
         detail = f": {exc}" if str(exc) else ""
         raise MathConversionError(
             f"latex2mathml cannot convert it ({type(exc).__name__}{detail})") from exc
-    root = ET.fromstring(xml)
+    if "<mi>&</mi>" in xml:  # latex2mathml leaves a stray alignment mark unescaped
+        raise MathConversionError("an '&' outside a table or aligned environment")
+    try:
+        root = ET.fromstring(xml)
+    except ET.ParseError as exc:
+        raise MathConversionError(f"latex2mathml wrote malformed MathML ({exc})") from exc
     _put_back_names(root, prepared, names)
     _fix_tree(root)
     _check(root)
-    return _serialise(root, display)
+    return _serialise(root, display, tex)
 
 
-def _serialise(root: ET.Element, display: bool) -> str:
+def _serialise(root: ET.Element, display: bool, tex: str) -> str:
     for el in root.iter():
         el.tag = _local(el.tag)
     root.attrib.pop("xmlns", None)
     root.set("display", "block" if display else "inline")
+    # The TeX as the formula's text alternative, as Wikipedia's MathML carries it: what a
+    # reader copies or a tool without MathML shows; never drawn.
+    root.set("alttext", " ".join(tex.split()))
+    if display:
+        # A display wider than its column scrolls (book.css): as MathJax's containers were, it
+        # is a tab stop, so a keyboard can scroll it (axe: scrollable-region-focusable).
+        root.set("tabindex", "0")
     return ET.tostring(root, encoding="unicode", short_empty_elements=True)
 
 

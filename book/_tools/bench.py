@@ -6,9 +6,13 @@ Builds into a temporary directory (``jupyter-book build --path-output``), so the
     .venv/bin/python book/_tools/bench.py [--keep]
     .venv/bin/python book/_tools/bench.py --site _build/html   # weights and timing only
 
-A page's weight is its HTML plus every local script, stylesheet, icon and image it references
-(what a first visit downloads, before MathJax's lazily loaded fonts); a scene's weight is its
-``<figure>`` plus its registration ``<script>`` in the page.
+A page's first visit (issue 20) is every file a headless Chromium requests for it: a fresh
+browser context (nothing cached), the page loaded and scrolled to its end a screen at a time,
+so that what loads on the way (the maths font, the scene viewer when a scene nears the
+viewport, lazy images) is counted, until the network is idle; each file counts its size on
+disk. Printed against the 2 MB budget (1.5 MB target); ``book/tests/test_weight.py`` fails
+above the budget, measuring with :func:`first_visit`. A scene's weight is its ``<figure>``
+plus its registration ``<script>`` in the page.
 
 Time to the first scene: each chapter served over http on 127.0.0.1 and opened in headless
 Debian Chromium (playwright), from navigation start to its first scene mounted, sized and
@@ -20,6 +24,7 @@ viewer bundle is cached, as when a reader comes from another page). Printed agai
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import http.server
 import re
@@ -29,16 +34,29 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
-
-from bs4 import BeautifulSoup
 
 from autograder.tests.machine import CHROMIUM_ARGS  # the one set of flags the tests use too
 
 ROOT = Path(__file__).resolve().parents[2]
 JB = Path(sys.executable).parent / "jupyter-book"
 SCENE_BUDGET = 60_000  # bytes a scene may add to its page
+FIRST_VISIT_BUDGET = 2_000_000  # bytes of a page's first visit (issue 20)
+FIRST_VISIT_TARGET = 1_500_000
+VIEWPORT = {"width": 1280, "height": 900}
+# Scroll to the end a screen at a time, pausing so IntersectionObservers fire on the way.
+SCROLL_TO_END = """async () => {
+  const pause = () => new Promise(r => setTimeout(r, 80));
+  for (let y = 0; y < document.documentElement.scrollHeight; y += innerHeight * 0.8) {
+    window.scrollTo(0, y);
+    await pause();
+  }
+  window.scrollTo(0, document.documentElement.scrollHeight);
+  await pause();
+}"""
 FIRST_SCENE_TARGET = 2.0  # seconds from navigation to the first scene of a chapter
 FIRST_SCENE_READY = (
     "() => { const p = document.querySelector('.meshcat-pane');"
@@ -65,20 +83,63 @@ def build(out: Path) -> float:
     return elapsed
 
 
-def page_assets(page: Path, site: Path) -> set[Path]:
-    """Local files a page references (scripts, stylesheets, icons, images)."""
-    soup = BeautifulSoup(page.read_text(encoding="utf-8"), "html.parser")
-    urls = [t.get("src") for t in soup.find_all(["script", "img"])]
-    urls += [t.get("href") for t in soup.find_all("link")
-             if set(t.get("rel", [])) & {"stylesheet", "icon", "preload"}]
-    found = set()
-    for url in filter(None, urls):
-        if re.match(r"^[a-z]+:", url):
-            continue
-        path = (page.parent / unquote(urlsplit(url).path)).resolve()
-        if path.is_file() and site.resolve() in path.parents:
-            found.add(path)
-    return found
+@dataclass
+class FirstVisit:
+    """What a first visit of one page requested: site files (path -> bytes), and the rest."""
+
+    page: str
+    files: dict[str, int] = field(default_factory=dict)
+    missing: list[str] = field(default_factory=list)  # requested, not in the site
+    foreign: list[str] = field(default_factory=list)  # requested outside the site
+
+    @property
+    def total(self) -> int:
+        return sum(self.files.values())
+
+
+def first_visit(browser, base: str, site: Path, page: str) -> FirstVisit:
+    """Every file a first visit of ``page`` (relative to ``site``, served at ``base``) requests.
+
+    ``browser`` is a playwright Chromium; a new context each call, so nothing is cached.
+    """
+    visit = FirstVisit(page)
+
+    def finished(request) -> None:
+        url = request.url
+        if url.startswith(("data:", "blob:")):
+            return
+        if not url.startswith(base):
+            visit.foreign.append(url)
+            return
+        rel = unquote(urlsplit(url).path).removeprefix(urlsplit(base).path)
+        path = site / rel
+        if path.is_file():
+            visit.files[rel] = path.stat().st_size
+        else:
+            visit.missing.append(rel)
+
+    context = browser.new_context(viewport=VIEWPORT)
+    try:
+        tab = context.new_page()
+        tab.on("requestfinished", finished)
+        tab.on("requestfailed", lambda r: visit.missing.append(r.url))
+        tab.goto(base + page, wait_until="load")
+        tab.evaluate(SCROLL_TO_END)
+        tab.wait_for_load_state("networkidle")
+    finally:
+        context.close()
+    return visit
+
+
+def over_budget(visit: FirstVisit) -> bool:
+    """Whether a first visit passes :data:`FIRST_VISIT_BUDGET` (2 MB, that much included)."""
+    return visit.total > FIRST_VISIT_BUDGET
+
+
+def site_pages(site: Path) -> list[str]:
+    """The site's pages, relative to it (``_static/*.html`` are template fragments)."""
+    pages = (p.relative_to(site).as_posix() for p in sorted(site.rglob("*.html")))
+    return [p for p in pages if not p.startswith("_static/")]
 
 
 def kb(n: int) -> str:
@@ -89,23 +150,72 @@ def report(site: Path) -> int:
     """Print site, page and scene weights; returns the number of scenes over budget."""
     total = sum(f.stat().st_size for f in site.rglob("*") if f.is_file())
     print(f"site total              {kb(total)}  ({sum(1 for _ in site.rglob('*'))} files)")
-    for sub in ("_static/mathjax", "_static/meshcat"):
+    for sub in ("_static/meshcat", "_static/fonts"):
         size = sum(f.stat().st_size for f in (site / sub).rglob("*") if f.is_file())
         print(f"  {sub:<21} {kb(size)}")
     over = 0
-    print("\npage                                  html      first visit  scenes")
-    for page in sorted(site.rglob("*.html")):
-        rel = page.relative_to(site).as_posix()
-        if rel.startswith("_static/"):
-            continue
+    print("\npage                                  html      scenes")
+    for rel in site_pages(site):
+        page = site / rel
         html = page.read_text(encoding="utf-8")
         scenes = [len(m.group(0).encode()) for m in SCENE.finditer(html)]
-        weight = page.stat().st_size + sum(a.stat().st_size for a in page_assets(page, site))
-        print(f"{rel:<36} {kb(page.stat().st_size)} {kb(weight)}  {len(scenes)}")
+        print(f"{rel:<36} {kb(page.stat().st_size)}  {len(scenes)}")
         for i, size in enumerate(scenes, 1):
             flag = "" if size <= SCENE_BUDGET else f"  OVER the {SCENE_BUDGET // 1000} KB budget"
             over += size > SCENE_BUDGET
             print(f"    scene {i:<2}                       {kb(size)}{flag}")
+    return over
+
+
+@contextlib.contextmanager
+def served(site: Path) -> Iterator[str]:
+    """``site`` served over http on 127.0.0.1 from a thread; yields its base URL."""
+    httpd = http.server.ThreadingHTTPServer(
+        ("127.0.0.1", 0), functools.partial(_QuietHandler, directory=str(site)))
+    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{httpd.server_address[1]}/"
+    finally:
+        httpd.shutdown()
+        httpd.server_close()
+        thread.join(timeout=5)
+
+
+@contextlib.contextmanager
+def chromium() -> Iterator:
+    """Headless Debian Chromium through playwright, with the tests' flags."""
+    from playwright.sync_api import sync_playwright
+
+    executable = shutil.which("chromium")
+    if executable is None:
+        raise SystemExit("bench: Debian chromium is not installed (apt-get install chromium)")
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
+        try:
+            yield browser
+        finally:
+            browser.close()
+
+
+def report_first_visits(site: Path) -> int:
+    """Print each page's first visit and its largest files; returns how many pass 2 MB."""
+    print(f"\nfirst visit (chromium, nothing cached, scrolled to the end)"
+          f"   budget {FIRST_VISIT_BUDGET / 1e6:.1f} MB, target {FIRST_VISIT_TARGET / 1e6:.1f} MB")
+    over = 0
+    with served(site) as base, chromium() as browser:
+        for page in site_pages(site):
+            if page == "index.html":
+                continue  # a redirect to the intro
+            v = first_visit(browser, base, site, page)
+            flag = "  OVER the budget" if over_budget(v) else ""
+            over += over_budget(v)
+            print(f"{page:<36} {v.total / 1e6:8.2f} MB  ({len(v.files)} files){flag}")
+            for rel, size in sorted(v.files.items(), key=lambda kv: -kv[1])[:4]:
+                print(f"    {rel:<48} {kb(size)}")
+            for what, urls in (("missing", v.missing), ("outside the site", v.foreign)):
+                if urls:
+                    print(f"    {what}: {urls}")
     return over
 
 
@@ -116,40 +226,23 @@ class _QuietHandler(http.server.SimpleHTTPRequestHandler):
 
 def first_scene_times(site: Path) -> dict[str, float]:
     """Seconds from navigation start to the first scene drawn, per chapter (warm cache)."""
-    from playwright.sync_api import sync_playwright
-
     chapters = [c for c in sorted((site / "book" / "chapters").glob("*.html"))
                 if 'class="meshcat-pane"' in c.read_text(encoding="utf-8")]
-    chromium = shutil.which("chromium")
-    if chromium is None:
-        raise SystemExit("bench: Debian chromium is not installed (apt-get install chromium)")
-    httpd = http.server.ThreadingHTTPServer(
-        ("127.0.0.1", 0), functools.partial(_QuietHandler, directory=str(site)))
-    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
-    thread.start()
-    base = f"http://127.0.0.1:{httpd.server_address[1]}/"
     times: dict[str, float] = {}
-    try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
-            try:
-                page = browser.new_page(viewport={"width": 1280, "height": 900})
-                page.goto(base + chapters[0].relative_to(site).as_posix(), wait_until="load")
-                for chapter in chapters:
-                    url = base + chapter.relative_to(site).as_posix()
-                    t0 = time.monotonic()
-                    page.goto(url, wait_until="commit")
-                    page.locator(".meshcat-pane").first.scroll_into_view_if_needed(
-                        timeout=30_000)
-                    page.wait_for_function(FIRST_SCENE_READY, timeout=30_000, polling=20)
-                    page.evaluate("() => new Promise(r => requestAnimationFrame(() => r()))")
-                    times[chapter.relative_to(site).as_posix()] = time.monotonic() - t0
-            finally:
-                browser.close()
-    finally:
-        httpd.shutdown()
-        httpd.server_close()
-        thread.join(timeout=5)
+    with served(site) as base, chromium() as browser:
+        page = browser.new_page(viewport=VIEWPORT)
+        # One visit first, scrolled to a scene, so the viewer bundle is in the cache.
+        page.goto(base + chapters[0].relative_to(site).as_posix(), wait_until="load")
+        page.locator(".meshcat-pane").first.scroll_into_view_if_needed(timeout=30_000)
+        page.wait_for_function(FIRST_SCENE_READY, timeout=30_000, polling=20)
+        for chapter in chapters:
+            url = base + chapter.relative_to(site).as_posix()
+            t0 = time.monotonic()
+            page.goto(url, wait_until="commit")
+            page.locator(".meshcat-pane").first.scroll_into_view_if_needed(timeout=30_000)
+            page.wait_for_function(FIRST_SCENE_READY, timeout=30_000, polling=20)
+            page.evaluate("() => new Promise(r => requestAnimationFrame(() => r()))")
+            times[chapter.relative_to(site).as_posix()] = time.monotonic() - t0
     return times
 
 
@@ -173,7 +266,7 @@ def main() -> int:
     if args.site is not None:
         if not (args.site / "index.html").is_file():
             raise SystemExit(f"bench: {args.site} is not a built site")
-        over = report(args.site)
+        over = report(args.site) + report_first_visits(args.site)
         slow = report_first_scenes(args.site)
         return 1 if over or slow else 0
     tmp = Path(tempfile.mkdtemp(prefix="bench-book-"))
@@ -182,7 +275,7 @@ def main() -> int:
         cached = build(tmp)
         print(f"cold build (execution)  {cold:8.1f} s")
         print(f"cached rebuild          {cached:8.1f} s\n")
-        over = report(tmp / "_build" / "html")
+        over = report(tmp / "_build" / "html") + report_first_visits(tmp / "_build" / "html")
         slow = report_first_scenes(tmp / "_build" / "html")
     finally:
         if args.keep:

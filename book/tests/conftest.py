@@ -32,6 +32,20 @@ def site_pages() -> list[str]:
     return sorted(p for p in pages if not p.startswith("_static/"))
 
 
+def maths_as_tex(soup):
+    """Put each formula of a parsed page back as the TeX it was written in, between MathJax's
+    delimiters (``\\(...\\)`` inline, ``\\[...\\]`` displayed), in place; returns ``soup``.
+
+    The site's maths are MathML (book/_ext/mathml.py) whose ``alttext`` is their TeX: the
+    chapter tests check what a formula says in the notation the chapters are written in.
+    """
+    for container in soup.select("span.math, div.math"):
+        tex = " ".join(m.get("alttext", "") for m in container.find_all("math"))
+        inline = container.name == "span"
+        container.replace_with(("\\(" if inline else "\\[") + tex + ("\\)" if inline else "\\]"))
+    return soup
+
+
 @pytest.fixture(scope="session")
 def site() -> Path:
     """The built site; a missing build is a failure, not a skip."""

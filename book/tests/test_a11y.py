@@ -1,8 +1,8 @@
 """Every page of the built site passes axe-core with no critical or serious violation (issue 12).
 
-axe-core is injected with Playwright into each page served over http, after MathJax has
-typeset and every 3D scene has been mounted (the viewer's controls are built then, so they are
-checked too). Where axe-core comes from: :mod:`book.tests.axe`.
+axe-core is injected with Playwright into each page served over http, once every 3D scene
+has been mounted (the viewer's controls are built then, so they are checked too; the maths
+are MathML written at build time). Where axe-core comes from: :mod:`book.tests.axe`.
 """
 
 from __future__ import annotations
@@ -43,16 +43,12 @@ def redirect_target(site: Path, page: str, server: str) -> str | None:
 def audit(browser, url: str, axe_source: str, lands_on: str | None = None,
           plant: str | None = None) -> dict:
     """axe's results for ``url`` (or the page it redirects to, ``lands_on``) once the page
-    is typeset and its scenes are mounted (``plant``: a script run just before axe)."""
+    is loaded and its scenes are mounted (``plant``: a script run just before axe)."""
     page = browser.new_page(viewport=VIEWPORT)
     try:
         page.goto(url, wait_until="load")
         if lands_on is not None:
             page.wait_for_url(lands_on, wait_until="load", timeout=10_000)
-        if page.evaluate("() => !!document.querySelector('script[src*=\"mathjax\"]')"):
-            page.wait_for_function("() => window.MathJax && MathJax.startup && "
-                                   "MathJax.startup.promise", timeout=15_000)
-            page.evaluate("() => MathJax.startup.promise")
         panes = page.locator(".meshcat-pane")
         for i in range(panes.count()):
             pane = panes.nth(i)

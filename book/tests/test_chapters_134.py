@@ -18,13 +18,16 @@ from solutions import transmission as tr
 from solutions import workspace as ws
 from solutions.figures import workspace_3r as fw
 
+from .conftest import maths_as_tex
+
 CHAPTERS = {1: "01_transmission", 3: "03_workspace_3r", 4: "04_cartesian_ik"}
 
 
 def page(site: Path, number: int) -> BeautifulSoup:
     path = site / "book" / "chapters" / f"{CHAPTERS[number]}.html"
     assert path.is_file(), f"{path} is not built: run make book"
-    return BeautifulSoup(path.read_text(encoding="utf-8"), "html.parser")
+    # The maths as their TeX, as the chapters write them (the page holds MathML).
+    return maths_as_tex(BeautifulSoup(path.read_text(encoding="utf-8"), "html.parser"))
 
 
 def text(soup: BeautifulSoup) -> str:
@@ -91,7 +94,8 @@ def test_chapter_3_primary_and_dexterous_wording_and_the_case_b_note(site):
 def test_chapter_4_symbolic_table_and_both_singular_formulas(site):
     soup = page(site, 4)
     t = text(soup)
-    table = next(m.get_text() for m in soup.select("div.math, .math") if "array" in m.get_text())
+    # The displayed maths, as their TeX (see maths_as_tex).
+    table = next(m for m in re.findall(r"\\\[(.*?)\\\]", t) if "array" in m)
     rows = [r.split("&") for r in table.split(r"\\") if "&" in r][1:]
     assert [c.strip() for c in rows[0][3:5]] == ["q_{1}", "0"]             # d_1 = q_1
     assert [c.strip() for c in rows[3][3:5]] == ["0", "q_{4}"]             # theta_4 = q_4

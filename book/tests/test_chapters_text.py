@@ -23,6 +23,8 @@ from solutions import transmission as tr
 from solutions.puma560 import Puma560
 from solutions.transforms import rot_x, rot_z, trans_x, trans_z
 
+from .conftest import maths_as_tex
+
 CHAPTERS = {1: "01_transmission", 2: "02_puma_dh", 3: "03_workspace_3r", 4: "04_cartesian_ik"}
 DIMS = dh.PUMA560_DIMENSIONS
 #: Joint 2 of the Puma 560 in Corke's Robotics Toolbox for Python,
@@ -33,7 +35,8 @@ CORKE_G2, CORKE_TC2 = 107.815, (0.126, -0.071)
 def soup_of(site: Path, name: str) -> BeautifulSoup:
     path = site / "book" / (f"chapters/{name}.html" if name in CHAPTERS.values() else name)
     assert path.is_file(), f"{path} is not built: run the book build"
-    return BeautifulSoup(path.read_text(encoding="utf-8"), "html.parser")
+    # The maths as their TeX, as the chapters write them (the page holds MathML).
+    return maths_as_tex(BeautifulSoup(path.read_text(encoding="utf-8"), "html.parser"))
 
 
 def text(site: Path, number: int | None = None) -> str:

@@ -201,7 +201,7 @@ OVERFLOWING = """() => {
   const scrolls = el => ['auto', 'scroll'].includes(getComputedStyle(el).overflowX);
   const out = [];
   const items = document.querySelectorAll(
-    'article mjx-container[display="true"], article table, article div.math, article pre');
+    'article div.math, article table, article pre');
   for (const el of items) {
     if (el.offsetParent === null) continue;
     let box = el;
@@ -223,10 +223,7 @@ def test_no_equation_or_table_overflows_its_column(chapter, viewport, site, serv
     page = browser.new_page(viewport=viewport)
     try:
         page.goto(f"{server}book/chapters/{chapter}.html", wait_until="load")
-        page.wait_for_function("() => window.MathJax && MathJax.startup && "
-                               "MathJax.startup.promise", timeout=15_000)
-        page.evaluate("() => MathJax.startup.promise")
-        assert page.locator("article mjx-container").count() > 0
+        assert page.locator("article div.math math").count() > 0
         assert page.evaluate(OVERFLOWING) == []
     finally:
         page.close()

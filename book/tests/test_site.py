@@ -40,7 +40,7 @@ class Visit:
     requests: list[str] = field(default_factory=list)
     text: str = ""
     math_elements: int = 0
-    mjx: int = 0
+    mathml: int = 0
     canvases: list[dict] = field(default_factory=list)
     overflowing: list[str] = field(default_factory=list)
 
@@ -58,7 +58,8 @@ def canvas_stats(png: bytes) -> dict:
 
 
 def visit(browser, url: str, screenshot: Path | None = None, lands_on: str | None = None) -> Visit:
-    """Open ``url``, wait for MathJax and every scene, collect what the checks need.
+    """Open ``url``, wait for every scene, collect what the checks need (the maths are MathML,
+    written at build time: nothing to wait for).
 
     ``lands_on``: the URL a redirecting page must end on (waited for before any check).
     """
@@ -83,11 +84,7 @@ def visit(browser, url: str, screenshot: Path | None = None, lands_on: str | Non
         if lands_on is not None:
             page.wait_for_url(lands_on, wait_until="load", timeout=10_000)
         v.math_elements = page.locator(".math").count()
-        if page.evaluate("() => !!document.querySelector('script[src*=\"mathjax\"]')"):
-            page.wait_for_function("() => window.MathJax && MathJax.startup && "
-                                   "MathJax.startup.promise", timeout=15_000)
-            page.evaluate("() => MathJax.startup.promise")
-        v.mjx = page.locator("mjx-container").count()
+        v.mathml = page.locator(".math math").count()
         panes = page.locator(".meshcat-pane")
         for i in range(panes.count()):
             pane = panes.nth(i)
@@ -121,8 +118,8 @@ def assert_clean(v: Visit, allowed_prefix: str) -> None:
     for raw in ("$$", "\\(", "\\)", "\\[", "\\]"):
         assert raw not in v.text, f"untypeset maths {raw!r} left on {v.url}"
     if v.math_elements:
-        assert v.mjx >= v.math_elements, (
-            f"{v.url}: {v.math_elements} maths elements but {v.mjx} mjx-container")
+        assert v.mathml >= v.math_elements, (
+            f"{v.url}: {v.math_elements} maths elements but {v.mathml} <math>")
     assert v.overflowing == [], f"{v.url}: code wider than the column: {v.overflowing}"
     for i, c in enumerate(v.canvases):
         assert c["content"] > MIN_CONTENT_FRACTION and c["variance"] > MIN_RESIDUAL_VARIANCE, (
@@ -154,7 +151,7 @@ def test_chapter_from_file_url(site, browser, screenshots):
     v = visit(browser, path.as_uri(), screenshot=screenshots / "file__02_puma_dh.png")
     assert_clean(v, site.as_uri())
     assert len(v.canvases) == scene_count(path) >= 1
-    assert v.mjx >= 1
+    assert v.mathml >= 1
 
 
 # The first scene of a page is mounted, sized and drawn: the same predicate as the benchmark's
@@ -277,5 +274,7 @@ def test_site_has_no_sources_and_ships_the_viewer_once(site):
     assert not (site / "_sources").exists(), "html_copy_source leaked notebook sources"
     bundles = list(site.rglob("main.min.js"))
     assert [b.relative_to(site).as_posix() for b in bundles] == ["_static/meshcat/main.min.js"]
-    assert (site / "_static" / "mathjax" / "tex-chtml.js").is_file()
+    assert not (site / "_static" / "mathjax").exists(), "MathJax ships again (issue 20)"
+    assert (site / "_static" / "fonts" / "robotics1-math.woff").is_file()
+    assert (site / "_static" / "fonts" / "GUST-FONT-LICENSE.txt").is_file()
     assert (site / "_static" / "meshcat" / "main.min.js.LICENSE.txt").is_file()
