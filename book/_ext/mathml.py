@@ -17,7 +17,18 @@ lacks two TeX constructions the chapters use; :func:`tex_to_mathml` bridges both
 - a table's ``columnalign``, ``columnspacing``, ``columnlines`` and ``rowlines`` (MathML 3
   attributes that Chromium ignores) become CSS on its cells: ``text-align``, ``padding``
   and the borders of ``\\hline`` and ``{c|cccc}``;
-- named spaces (``negativethinmathspace`` for ``\\!``) become lengths or are dropped.
+- named spaces (``negativethinmathspace`` for ``\\!``) become lengths or are dropped;
+- TeX's spacing where Core's operator dictionary differs (compared with MathJax in screenshots
+  of every chapter): a sign after an operator is unary, a full stop has no space, a function
+  name is set off by thin spaces, operators in scripts have none, accents hug their letter,
+  and ``\\left( x_i \\right)`` keeps the text's parentheses unless a fraction, table or root
+  makes it taller (TeX's ``\\delimitershortfall``).
+
+Each ``<math>`` carries its TeX as ``alttext`` (what a tool without MathML shows; never drawn),
+and a displayed one is a tab stop, so that a keyboard can scroll it when it is wider than its
+column. ``mathml_digest`` (this file and latex2mathml's version) is an html config value:
+a change of the converter rewrites every page. An ``amsmath`` block (``nowrap``) is converted
+like any other: latex2mathml reads its ``align`` and ``gather`` environments itself.
 
 Anything still outside MathML Core, an unknown command (latex2mathml keeps ``\\foo`` as text),
 a stray ``&`` or a line break is a build warning naming the page and line (the build runs with
@@ -28,7 +39,7 @@ made by ``book/_tools/math_font.py``; GUST font licence beside it), which has th
 table that Chromium needs to stretch brackets, roots and fraction bars. Once the pages are
 written, :func:`write_site_font` cuts it down again to the characters the site's MathML holds
 (with the italic letters Chromium draws a one-letter ``<mi>`` in, and, through the MATH table,
-their larger sizes), about a third of its size; a page without maths never requests it (a
+their larger sizes), half its size; a page without maths never requests it (a
 ``@font-face`` loads on first use).
 
 Example
@@ -57,7 +68,6 @@ from sphinx.util.math import get_node_equation_number
 logger = logging.getLogger(__name__)
 
 RENDERER = "mathml"
-MATHML_NS = "http://www.w3.org/1998/Math/MathML"
 #: The elements of MathML Core (https://w3c.github.io/mathml-core/, section 3): what Chromium
 #: renders. Anything else (menclose, mfenced, ...) is shown as plain text or not at all.
 CORE_ELEMENTS = frozenset(
