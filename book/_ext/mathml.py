@@ -393,8 +393,9 @@ def visit_displaymath(self, node: nodes.math_block) -> None:
 
 FONT = Path("_static") / "fonts" / "robotics1-math.woff"  # in the sources and the output
 MATH_ELEMENT = re.compile(r"<math\b.*?</math>", re.DOTALL)
-# Always kept: printable ASCII and Latin-1 (for \text).
-ALWAYS = "U+0020-007E,U+00A0-00FF"
+# Always kept: printable ASCII and Latin-1 (for \text), and the radical sign, which <msqrt>
+# and <mroot> draw without holding it as text.
+ALWAYS = "U+0020-007E,U+00A0-00FF,U+221A"
 # The layout features the maths need (as book/_tools/math_font.py keeps).
 FEATURES = "ssty,flac,dtls,ccmp,kern"
 # Unicode's mathematical italic for the letters Chromium draws a one-letter <mi> in (MathML

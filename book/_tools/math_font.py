@@ -29,7 +29,7 @@ OUT = ROOT / "book" / "_static" / "fonts" / "robotics1-math.woff"
 FAMILY = "Robotics1 Math"
 UNICODES = (
     "U+0020-007E,U+00A0-00FF,U+0131,U+0237,U+02C6-02DC,U+0300-036F,U+0391-03A9,U+03B1-03C9,"
-    "U+03D1,U+03D5,U+03F5,U+2016,U+2032-2034,U+2061-2064,U+2190-21FF,U+2200-22FF,U+2308-230B,"
+    "U+03D1,U+03D5,U+03F5,U+2016,U+2025-2026,U+2032-2034,U+2061-2064,U+2190-21FF,U+2200-22FF,U+2308-230B,"
     "U+27E8-27E9,U+27F5-27FA,U+1D434-1D467,U+1D6A4-1D6A5,U+1D6E2-1D71B"
 )
 # ssty: the script-size glyphs; flac: flattened accents; dtls: dotless i/j under accents.

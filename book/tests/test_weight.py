@@ -144,3 +144,44 @@ def test_every_icon_is_an_inline_svg_that_shows(site, server, browser):
     assert len(shown & {"fa-sun", "fa-moon", "fa-circle-half-stroke"}) == 1
     assert {"fa-magnifying-glass", "fa-list", "fa-angle-left", "fa-angle-right"} <= shown
     assert leftover == 0
+
+
+def _italic(letter: str) -> int | None:
+    """Unicode's mathematical italic form of a Latin or Greek letter, by its character name
+    (U+210E for h, which that block leaves out)."""
+    import unicodedata
+
+    if letter == "h":
+        return 0x210E
+    name = unicodedata.name(letter, "")
+    m = re.fullmatch(r"(LATIN|GREEK) (SMALL|CAPITAL) LETTER (\w+)", name)
+    if m is None:
+        return None
+    try:
+        return ord(unicodedata.lookup(f"MATHEMATICAL ITALIC {m.group(2)} {m.group(3)}"))
+    except KeyError:
+        return None
+
+
+def test_the_maths_font_has_every_character_the_pages_draw(site):
+    """The output's maths font (cut at build time to what the pages use) holds every character
+    of every <math>, the italic form of each one-letter <mi> (Chromium draws it in that) and
+    the radical of <msqrt>, which is drawn without being text."""
+    from fontTools.ttLib import TTFont
+
+    cmap = TTFont(site / "_static" / "fonts" / "robotics1-math.woff").getBestCmap()
+    missing: dict[str, set[str]] = {}
+    for page in sorted(site.rglob("*.html")):
+        html = page.read_text(encoding="utf-8")
+        needed: set[int] = set()
+        for m in re.finditer(r"<math\b.*?</math>", html, re.DOTALL):
+            xml = m.group(0)
+            needed |= {ord(c) for c in re.sub(r"<[^>]+>", "", xml).replace("&amp;", "&")
+                       .replace("&lt;", "<").replace("&gt;", ">") if not c.isspace()}
+            needed |= {i for i in map(_italic, re.findall(r"<mi>(\w)</mi>", xml)) if i}
+            if "<msqrt" in xml or "<mroot" in xml:
+                needed.add(0x221A)
+        lacking = {chr(c) for c in needed if c not in cmap}
+        if lacking:
+            missing[page.relative_to(site).as_posix()] = lacking
+    assert missing == {}
