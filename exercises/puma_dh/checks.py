@@ -9,8 +9,8 @@ its entries are wrong and how (:func:`describe_row`: swapped, sign, offset, degr
 :data:`MISTAKES` are the usual slips of a whole table or of q (the chapter's common-mistakes
 box), each judged with the reader of the right answer.
 Practice notebooks carry this module for their self-check: it needs the DH transform, the
-expression reader and the drawing's choices (to know the exam's table), never the judge of a
-drawing.
+expression reader and the exam's own table written out (:data:`EXAM_TABLE`), never the
+drawing's choices (which read any drawing's table) nor the judge of a drawing.
 """
 
 from __future__ import annotations
@@ -36,8 +36,6 @@ from autograder.protocol import (
 from autograder.settings import TRANSFORM_TOL, TYPED_TOL
 from solutions import dh
 from solutions.transforms import angle_distance, wrap_angle
-
-from . import choices
 
 #: The reason :func:`check_row` gives for a row of the right shape with other frames.
 DIFFERENT = "it gives a different link transform"
@@ -196,10 +194,16 @@ def _offset_in_d3(v: Variant) -> list[list[str]]:
     return rows
 
 
+#: The exam's own table (Figure 2's frames, the published solution), written out: the practice
+#: sets carry this module, and the drawing's choices (choices.py) would read any drawing's table
+#: (tests/test_puma_dh_checks.py checks it is choices.table(choices.EXAM_CHOICES)).
+EXAM_TABLE = (("-pi/2", "0", "0", "q1"), ("0", "A", "D", "q2"), ("-pi/2", "E", "0", "q3"),
+              ("-pi/2", "0", "B", "q4"), ("pi/2", "0", "0", "q5"), ("0", "0", "C", "q6"))
+
 #: The usual slips, from book/chapters/02_puma_dh.md's common-mistakes box and issue 18 (a row
 #: with a and d swapped, a sign or a turned twist is named entry by entry: describe_row).
 MISTAKES = (
-    Mistake("dh", lambda v: choices.table(choices.EXAM_CHOICES),
+    Mistake("dh", lambda v: [list(row) for row in EXAM_TABLE],
             "This is the exam's own table (its Figure 2 frames): your drawing chooses its own "
             "axis senses and x directions, so read the table off your drawing."),
     Mistake("dh", _modified_rows,

@@ -26,10 +26,9 @@ import umsgpack
 from autograder import checks, notebooks, registry
 from autograder.checks.expressions import BadExpression, evaluate
 from autograder.course import Course
+from autograder.tests.fixtures.samples import load_samples
 from autograder.variants import exam_variant, make_variant
 from solutions import dh, dh_frames
-
-from autograder.tests.fixtures.samples import load_samples
 
 EXERCISE = registry.get("puma_dh")
 SAMPLES = load_samples(EXERCISE.folder)

@@ -16,6 +16,16 @@ SENTENCES = [m.why for m in CHECKS.MISTAKES]
 PARTS = {"dh": "test_dh", "q": "test_q"}
 
 
+def test_the_exam_table_the_checks_carry_is_the_exam_choices_table():
+    """The practice sets carry checks.py, never choices.py (it reads any drawing's table): the
+    exam's table is written out in checks.py, and must be what the exam's choices give."""
+    import importlib
+
+    choices = importlib.import_module(f"{EXERCISE.module.__name__}.choices")
+    assert [list(r) for r in CHECKS.EXAM_TABLE] == choices.table(choices.EXAM_CHOICES)
+    assert "choices" not in CHECKS.__dict__  # not imported: the practice bundle would pack it
+
+
 def _variants(count: int = 2):
     """Drawings whose own q differ from the robot's q_shown in every joint (so that each slip
     of q is wrong there), one correct and one broken if the draw allows."""
