@@ -74,10 +74,10 @@ def _server_commands(sub) -> None:
     s.add_argument("dest", type=Path, metavar="DEST.tar.gz")
 
     s = sub.add_parser("feedback-policy", help="what students see of their feedback before "
-                       "and after the due date (levels: none, score, full)")
+                       "and after the due date (levels: none, score, hints, full)")
     s.add_argument("assignments", nargs="+")
-    s.add_argument("--before-due", choices=["none", "score", "full"])
-    s.add_argument("--after-due", choices=["none", "score", "full"])
+    s.add_argument("--before-due", choices=["none", "score", "hints", "full"])
+    s.add_argument("--after-due", choices=["none", "score", "hints", "full"])
 
 
 def _release_commands(sub) -> None:

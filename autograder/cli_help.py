@@ -58,10 +58,11 @@ HELP: dict[str, dict[str, str]] = {
     "backup": {"dest": "the archive to write (.tar.gz); restore by unpacking into an empty "
                        "folder"},
     "feedback-policy": {"assignments": "the assignments to set or show",
-                        "before_due": "what students see before the due date: none, score "
-                                      "or full (default: unchanged; at first "
+                        "before_due": "what students see before the due date: none, score, "
+                                      "hints (each part's hint, nothing of the key) or full "
+                                      "(default: unchanged; at first "
                                       f"{FEEDBACK_POLICY['before_due']})",
-                        "after_due": "what students see after it: none, score or full "
+                        "after_due": "what students see after it: none, score, hints or full "
                                      "(default: unchanged; at first "
                                      f"{FEEDBACK_POLICY['after_due']})"},
 }

@@ -1,14 +1,17 @@
-"""``feedback``: nbgrader's generate_feedback, with hidden tests cleared and nothing remote.
+"""``feedback``: nbgrader's generate_feedback, at each student's feedback level, with hidden
+tests cleared and nothing remote.
 
 The autograded notebook already holds, per test cell, the grader's sentence and points (see
-:mod:`autograder.nbgrader_ext`); hidden-test regions are removed (``ClearHiddenTests``) and the
-HTML gets no CDN script (no MathJax/require.js URLs: the maths in feedback is plain text).
+:mod:`autograder.nbgrader_ext`); the page shows what the course's policy lets the student see
+now (:mod:`autograder.policy`; ``PageAtLevel``), laid out by :mod:`autograder.feedback_page`
+(its template, styles, cell order and output shapes); hidden-test regions are removed
+(``ClearHiddenTests``) and the HTML gets no CDN script (no MathJax/require.js URLs: the maths
+in feedback is plain text).
 """
 
 from __future__ import annotations
 
 import os
-import re
 import warnings
 import zipfile
 from collections.abc import Callable
@@ -17,52 +20,38 @@ from typing import Any
 
 from . import registry
 from .course import Course, CourseError
+from .feedback_page import TEMPLATE, exporter_config, polished
+from .policy import check_level
 from .store import file_lock
 
-_REMOTE = re.compile(r"<script[^>]+src=\"https?://[^\"]*\"[^>]*>\s*</script>", re.S)
-#: Added to every page: pictures shrink to the column (a student's drawing is 1080 px wide and
-#: made the page scroll sideways), long code scrolls inside its block, tables get rules.
-STYLE = """<style id="autograder-feedback">
-img { max-width: 100%; height: auto; }
-pre { white-space: pre; overflow-x: auto; max-width: 100%; }
-.jp-RenderedMarkdown table, .feedback-drawing table { border-collapse: collapse; }
-.jp-RenderedMarkdown th, .jp-RenderedMarkdown td { border: 1px solid #bbb; padding: 0.2em 0.6em; }
-</style>"""
+__all__ = ["generate", "page", "polished"]
 
 
-def polished(html: str) -> str:
-    """The page without remote scripts, with :data:`STYLE` before ``</head>`` (once).
-
-    >>> polished('<head><script src="https://cdn.x/y.js"></script></head>').count("<style")
-    1
-    >>> "cdn.x" in polished('<head><script src="https://cdn.x/y.js"></script></head>')
-    False
-    """
-    html = _REMOTE.sub("", html)
-    if 'id="autograder-feedback"' not in html:
-        html = html.replace("</head>", STYLE + "\n</head>", 1)
-    return html
-
-
-def _api(course: Course):
+def _api(course: Course, level: str = ""):
+    """nbgrader's API for feedback pages at ``level`` ("": each student's level now)."""
     from nbconvert.preprocessors import CSSHTMLHeaderPreprocessor
     from nbgrader.preprocessors import ClearHiddenTests, GetGrades
 
-    from .nbgrader_ext import AddDrawings
+    from .nbgrader_ext import AddDrawings, PageAtLevel
 
+    if level:
+        check_level(level)
     return course.nbgrader_api(
-        GenerateFeedback={"preprocessors": [AddDrawings, ClearHiddenTests, GetGrades,
-                                            CSSHTMLHeaderPreprocessor]},
+        GenerateFeedback={"preprocessors": [PageAtLevel, AddDrawings, ClearHiddenTests,
+                                            GetGrades, CSSHTMLHeaderPreprocessor]},
+        PageAtLevel={"course_root": str(course.root), "level": level},
         AddDrawings={"course_root": str(course.root)},
         ClearHiddenTests={"enforce_metadata": False},
-        HTMLExporter={"mathjax_url": ""},
+        HTMLExporter=exporter_config(),
     )
 
 
 def generate(
     course: Course, assignment: str, progress: Callable[[int], Any] | None = None
 ) -> list[Path]:
-    """One HTML page per graded student: ``DIR/feedback/<student>/<A>/<A>.html``."""
+    """One HTML page per graded student: ``DIR/feedback/<student>/<A>/<A>.html``, each at
+    that student's feedback level now (:func:`autograder.policy.level_for`: their own
+    extension counts)."""
     registry.get(assignment)
     graded = course.autograded_dir()
     students = sorted(p.name for p in graded.iterdir()
@@ -78,11 +67,14 @@ def generate(
     return written
 
 
-def page(course: Course, assignment: str, student: str, api: Any = None) -> Path:
-    """nbgrader's feedback page of ``student``'s autograded notebook, polished; its path."""
+def page(course: Course, assignment: str, student: str, api: Any = None,
+         level: str = "") -> Path:
+    """nbgrader's feedback page of ``student``'s autograded notebook at ``level`` ("": the
+    student's level now; ignored when ``api`` is given, which carries its own), polished; its
+    path."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = (api or _api(course)).generate_feedback(assignment, student, force=True)
+        result = _generate_feedback(api or _api(course, level), assignment, student)
     path = course.feedback_path(assignment, student)
     if not result["success"] or not path.exists():
         raise CourseError(f"feedback for {student}/{assignment} failed: "
@@ -92,6 +84,24 @@ def page(course: Course, assignment: str, student: str, api: Any = None) -> Path
     if cleaned != html:
         path.write_text(cleaned)
     return path
+
+
+def _generate_feedback(api: Any, assignment: str, student: str) -> dict:
+    """``NbGraderAPI.generate_feedback(assignment, student, force=True)`` with this package's
+    template: nbgrader's own (``nbgrader/apps/api.py``, ``generate_feedback``) sets
+    ``HTMLExporter.template_name = 'feedback'`` over any configured one, so its three steps
+    are done here with :data:`autograder.feedback_page.TEMPLATE` instead."""
+    from nbgrader.converters import GenerateFeedback
+    from nbgrader.utils import capture_log, temp_attrs
+    from traitlets.config import Config
+
+    c = Config()
+    c.HTMLExporter.template_name = TEMPLATE
+    with temp_attrs(api.coursedir, assignment_id=assignment, student_id=student):
+        app = GenerateFeedback(coursedir=api.coursedir, parent=api)
+        app.update_config(c)
+        app.force = True
+        return capture_log(app)
 
 
 def check_zip_dest(dest: Path) -> Path:

@@ -4,14 +4,17 @@
 ``Autograde.autograde_preprocessors``: instead of running the notebook (whose asserts a student
 could defeat), it writes the results of the grader's own checks into the test cells (a
 one-sentence message on stdout and the points as the cell's single ``execute_result``, which
-``nbgrader.utils.determine_grade`` reads as partial credit), puts the student's parameters back
-into the locked cell (nbgrader restored the master copy), and adds a grading report on top.
-nbgrader's ``SaveAutoGrades`` then fills the gradebook and ``generate_feedback`` renders it,
-with :class:`AddDrawings` first: an exercise's optional ``feedback_drawings(variant,
-exported)`` hook (see :mod:`autograder.protocol`) draws the student's own answer, in the
-grader's process from the stored result and variant, as ``display_data`` outputs of the cells
-it names; a drawing that fails is replaced by a plain-text note, never a failed page. Drawings
-are made when feedback is, never while grading.
+``nbgrader.utils.determine_grade`` reads as partial credit) and puts the student's parameters
+back into the locked cell (nbgrader restored the master copy). nbgrader's ``SaveAutoGrades``
+then fills the gradebook and ``generate_feedback`` renders it, with :class:`PageAtLevel`
+first (the grading report of the student's feedback level on top and each test cell as that
+level shows it, see :mod:`autograder.feedback_page`, which owns the page's layout, styles,
+cell order and output shapes) and :class:`AddDrawings` next: at the ``full`` level, an
+exercise's optional ``feedback_drawings(variant, exported)`` hook (see
+:mod:`autograder.protocol`) draws the student's own answer, in the grader's process from the
+stored result and variant, as ``display_data`` outputs of the cells it names; a drawing that
+fails is replaced by a plain-text note, never a failed page. Drawings are made when feedback
+is, never while grading.
 
 Recording a batch: nbgrader's ``SaveAutoGrades`` and ``AssignLatePenalties`` open a new
 ``Gradebook`` (a new SQLAlchemy engine, so every statement is compiled again) per notebook.
@@ -37,17 +40,16 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from nbformat import NotebookNode
-from nbformat.v4 import new_markdown_cell, new_output
 from nbgrader.api import Gradebook
 from nbgrader.plugins import BasePlugin, LateSubmissionPlugin
 from nbgrader.preprocessors import AssignLatePenalties, NbGraderPreprocessor, SaveAutoGrades
 from traitlets import Type, Unicode
 
 from . import deadlines, notebooks, registry
-from .course import Layout
-from .protocol import PartResult, Variant
+from . import feedback_page as fp
+from .course import Course, Layout
+from .protocol import Variant
 from .registry import PARAMS_CELL
-from .report import report_markdown
 from .results import Result
 from .settings import MAX_DRAWINGS_CHARS
 
@@ -85,29 +87,59 @@ class RecordChecks(NbGraderPreprocessor):
                 continue
             cell.outputs = []
             if gid in parts and notebooks.is_test(cell):
-                cell.outputs = _part_outputs(parts[gid])
+                cell.outputs = fp.part_outputs(parts[gid])
             elif gid in result.figures:
-                cell.outputs = [_figure_output(result.figures[gid])]
-        nb.cells.insert(0, new_markdown_cell(report_markdown(result)))
+                cell.outputs = [fp.figure_output(result.figures[gid])]
         late = deadlines.lateness(root, assignment, student, result.score,
                                   deadlines.read_stamp(layout.rebuilt_dir(assignment, student)))
-        if late is not None:
-            nb.cells.insert(1, new_markdown_cell(f"**Submission time.** {late.sentence()}"))
+        if late is not None:  # as graded: a deadline changed later applies at the next grade
+            nb.cells.insert(0, fp.late_cell(late.sentence()))
+        return nb, resources
+
+
+class PageAtLevel(NbGraderPreprocessor):
+    """At feedback time, first: the notebook as the page shows it at the student's feedback
+    level (:func:`autograder.feedback_page.arrange`), the level left in
+    ``resources["autograder"]`` for :class:`AddDrawings` and the template. ``level`` empty:
+    the course's policy for that student now (:func:`autograder.policy.level_for`)."""
+
+    course_root = Unicode("", help="The course directory").tag(config=True)
+    level = Unicode("", help="none, score, hints or full (default: the policy's, now)").tag(
+        config=True)
+
+    def preprocess(self, nb: NotebookNode, resources: dict) -> tuple[NotebookNode, dict]:
+        from .policy import level_for
+
+        info = resources["nbgrader"]
+        assignment, student = info["assignment"], info["student"]
+        root = Path(self.course_root)
+        stored = _stored(Layout(root), assignment, student)
+        if stored is None:
+            raise ValueError(f"no check results for {student}/{assignment}: run grade first")
+        level = self.level or level_for(Course(root), assignment, student)
+        exercise = registry.get(assignment)
+        nb = fp.arrange(nb, stored[0], level, exercise.parts, notebooks.is_test,
+                        notebooks.grade_id)
+        resources["autograder"] = {"level": level, "title": exercise.title,
+                                   "style": fp.STYLE}
         return nb, resources
 
 
 class AddDrawings(NbGraderPreprocessor):
-    """At feedback time (``GenerateFeedback.preprocessors``): the exercise's drawings of the
-    student's own answer, from the stored result and variant, as ``display_data`` outputs of
-    the cells they name, after the points. Grading never makes them: a drawing costs more
-    than recording (matplotlib figures, a 3D scene) and most are never looked at before the
-    due date."""
+    """At feedback time (``GenerateFeedback.preprocessors``), at the ``full`` level only (a
+    drawing is made from the key; :class:`PageAtLevel` leaves the level in the resources, and
+    without one the page is the full one): the exercise's drawings of the student's own
+    answer, from the stored result and variant, as ``display_data`` outputs of the cells they
+    name, after the points. Grading never makes them: a drawing costs more than recording
+    (matplotlib figures, a 3D scene) and most are never looked at before the due date."""
 
     course_root = Unicode("", help="The course directory").tag(config=True)
 
     def preprocess(self, nb: NotebookNode, resources: dict) -> tuple[NotebookNode, dict]:
         info = resources["nbgrader"]
         assignment, student = info["assignment"], info["student"]
+        if not fp.shows(resources.get("autograder", {}).get("level", "full"), "drawing"):
+            return nb, resources
         stored = _stored(Layout(Path(self.course_root)), assignment, student)
         if stored is None:
             return nb, resources
@@ -117,19 +149,6 @@ class AddDrawings(NbGraderPreprocessor):
         for cell in code:
             cell.outputs.extend(drawn.get(notebooks.grade_id(cell), []))
         return nb, resources
-
-
-def _figure_output(png_base64: str) -> NotebookNode:
-    """The student's own figure, as an ``<img>`` with alt text (an image/png output gets
-    nbconvert's "No description has been provided for this image")."""
-    img = (f'<img alt="Your figure, as your notebook drew it" '
-           f'src="data:image/png;base64,{png_base64}">')
-    return new_output("display_data", data={"text/html": img, "text/plain": "<your figure>"})
-
-
-def _note(text: str) -> NotebookNode:
-    """A plain-text output (``display_data``: a stderr stream would zero a test cell)."""
-    return new_output("display_data", data={"text/plain": text})
 
 
 def _drawings(assignment: str, variant: Variant, result: Result, cells: set) -> dict[str, list]:
@@ -145,7 +164,7 @@ def _drawings(assignment: str, variant: Variant, result: Result, cells: set) -> 
         pairs = list(hook(variant, dict(result.exported)))
     except Exception as exc:  # a drawing never stops recording
         why = f"(the drawing of your answer could not be made: {type(exc).__name__})"
-        return {fallback: [_note(why)]} if fallback else {}
+        return {fallback: [fp.note(why)]} if fallback else {}
     out: dict[str, list] = {}
     used = 0
     for item in pairs:
@@ -153,23 +172,15 @@ def _drawings(assignment: str, variant: Variant, result: Result, cells: set) -> 
         if gid not in cells:
             continue
         if not isinstance(fragment, str):
-            out.setdefault(gid, []).append(_note("(a drawing of your answer could not be made)"))
+            out.setdefault(gid, []).append(fp.note("(a drawing of your answer could not be "
+                                                   "made)"))
         elif used + len(fragment) > MAX_DRAWINGS_CHARS:
-            out.setdefault(gid, []).append(_note("(a drawing of your answer was too large to "
-                                                 "show)"))
+            out.setdefault(gid, []).append(fp.note("(a drawing of your answer was too large "
+                                                   "to show)"))
         else:
             used += len(fragment)
-            out.setdefault(gid, []).append(new_output(
-                "display_data", data={"text/html": fragment,
-                                      "text/plain": "<a drawing of your answer>"}))
+            out.setdefault(gid, []).append(fp.drawing_output(fragment))
     return out
-
-
-def _part_outputs(part: PartResult) -> list:
-    """The grader's sentence (stdout) and the points as the cell's single ``execute_result``."""
-    return [new_output("stream", name="stdout", text=part.message + "\n"),
-            new_output("execute_result", data={"text/plain": repr(float(part.points))},
-                       execution_count=None)]
 
 
 _BATCH: dict[str, Gradebook] = {}

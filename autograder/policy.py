@@ -6,15 +6,19 @@ Levels, from least to most:
 - ``none``: that the version was graded, nothing more;
 - ``score``: the score, the late penalty, and each part's title and points (which part is
   wrong, never why: the sentences name the expected values);
+- ``hints``: the feedback page with each part's title, points and hint (what is wrong and
+  why, with nothing of the key: ``PartResult.hint``), never the full sentence, an expected
+  value, a hidden pose or a drawing (drawings are made from the key);
 - ``full``: the feedback page (sentences with the expected values, the drawings).
 
-The default is :data:`autograder.settings.FEEDBACK_POLICY` (``score`` before the due date,
-``full`` after it). An assignment without a due date is always "before the due date": the key
+What each level puts on the page is :mod:`autograder.feedback_page`'s. The default is
+:data:`autograder.settings.FEEDBACK_POLICY` (``hints`` before the due date, ``full`` after
+it). An assignment without a due date is always "before the due date": the key
 never shows while the work can still be handed in. A student's extension moves their due date.
 
->>> Policy("score", "full").level(due=None, now=_t("2026-01-01T00:00Z"))
-'score'
->>> Policy("score", "full").level(due=_t("2026-01-01T00:00Z"), now=_t("2026-01-02T00:00Z"))
+>>> Policy("hints", "full").level(due=None, now=_t("2026-01-01T00:00Z"))
+'hints'
+>>> Policy("hints", "full").level(due=_t("2026-01-01T00:00Z"), now=_t("2026-01-02T00:00Z"))
 'full'
 """
 
@@ -27,7 +31,19 @@ from .course import Course, CourseError
 from .deadlines import due_of, iso, parse_time
 from .settings import FEEDBACK_POLICY
 
-LEVELS = ("none", "score", "full")
+#: The levels, from least to most.
+LEVELS = ("none", "score", "hints", "full")
+
+
+def check_level(level: str) -> str:
+    """``level``, or CourseError naming the levels.
+
+    >>> check_level("hints")
+    'hints'
+    """
+    if level not in LEVELS:
+        raise CourseError(f"feedback level {level!r}: use one of {', '.join(LEVELS)}")
+    return level
 
 
 def _t(text: str) -> datetime:
@@ -41,8 +57,7 @@ class Policy:
 
     def __post_init__(self) -> None:
         for level in (self.before_due, self.after_due):
-            if level not in LEVELS:
-                raise CourseError(f"feedback level {level!r}: use one of {', '.join(LEVELS)}")
+            check_level(level)
         if LEVELS.index(self.after_due) < LEVELS.index(self.before_due):
             raise CourseError(f"feedback after the due date ({self.after_due}) cannot show less "
                               f"than before it ({self.before_due})")
@@ -54,14 +69,16 @@ class Policy:
     def describe(self) -> str:
         """One line, as the pages say it.
 
-        >>> Policy("score", "full").describe()
-        "before the due date: your score and each part's points; after it: the full feedback"
+        >>> Policy("hints", "full").describe()
+        "before the due date: each part's points and what is wrong in it (no expected value); \
+after it: the full feedback"
         """
         return (f"before the due date: {_WORDS[self.before_due]}; after it: "
                 f"{_WORDS[self.after_due]}")
 
 
 _WORDS = {"none": "that your notebook was graded", "score": "your score and each part's points",
+          "hints": "each part's points and what is wrong in it (no expected value)",
           "full": "the full feedback"}
 
 

@@ -81,5 +81,6 @@ HANDINS_PER_WINDOW = 10
 HANDIN_WINDOW = 600
 #: What the feedback of a graded version may show, before and after the due date, unless
 #: ``feedback-policy`` says otherwise: ``none`` (nothing), ``score`` (the score and each
-#: part's points, no sentence: those name expected values), ``full`` (the feedback page).
-FEEDBACK_POLICY = {"before_due": "score", "after_due": "full"}
+#: part's points, no sentence: those name expected values), ``hints`` (the page with each
+#: part's hint: what is wrong and why, nothing of the key), ``full`` (the feedback page).
+FEEDBACK_POLICY = {"before_due": "hints", "after_due": "full"}

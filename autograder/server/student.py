@@ -128,13 +128,14 @@ def release_file(request: Request) -> Response:
 
 
 def feedback(request: Request) -> Response:  # sync: Starlette runs it in its threadpool
-    """A version's feedback page, when the policy lets its owner see it now."""
+    """A version's feedback page at the level the policy lets its owner see now (``hints``
+    before the due date by default, ``full`` after; none below ``hints``)."""
     who = signed_in(request)
     version = own_version(request, who)
     course = server(request).course
     level = "full" if who.instructor else views.level_for(course, version.assignment,
                                                           who.student)
-    page = version_page(course, version) if level == "full" else ""
+    page = version_page(course, version, level) if views.shows_page(level) else ""
     if not page:
         raise Problem(404, "There is no feedback page to show for this hand-in (yet): see "
                       "your page for its score.")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 from datetime import UTC, datetime
+from pathlib import Path
 from typing import Any
 
 from .. import registry
@@ -100,9 +101,36 @@ def submission(course: Course, version: Version, level: str) -> SubmissionView:
     titles = {p.grade_id: p.title for p in registry.get(version.assignment).parts}
     view.parts = [Part(titles.get(p["grade_id"], p["grade_id"]), float(p["points"]),
                        float(p["max_points"])) for p in stored.result.get("parts", [])]
-    if level == "full" and (stored.feedback or (stored.recorded and _latest(course, version))):
+    if _has_page(course, version, stored, level):
         view.feedback_url = f"/submissions/{version.id}/feedback"  # made when first opened
     return view
+
+
+def shows_page(level: str) -> bool:
+    """Whether ``level`` has a feedback page (``hints`` and ``full``; below, the student's
+    page shows the score and the parts' points).
+
+    >>> [shows_page(level) for level in LEVELS]
+    [False, False, True, True]
+    """
+    return LEVELS.index(level) >= LEVELS.index("hints")
+
+
+def page_path(course: Course, version: Version, level: str, job_id: int | None) -> Path:
+    """Where the feedback page of ``version`` at ``level`` is kept: ``<version>.html`` for
+    ``full`` (its path is stored with the grading), ``<version>.<level>.<job>.html`` below
+    (named for the grading it shows)."""
+    full = course.version_feedback_path(version.assignment, version.student, version.id)
+    return full if level == "full" else full.with_name(f"{version.id}.{level}.{job_id}.html")
+
+
+def _has_page(course: Course, version: Version, stored, level: str) -> bool:
+    """A page at ``level`` is kept, or can be made (``version`` is the latest recorded)."""
+    if not shows_page(level):
+        return False
+    kept = (stored.feedback if level == "full"
+            else page_path(course, version, level, stored.job_id).exists())
+    return bool(kept) or (stored.recorded and _latest(course, version))
 
 
 def _latest(course: Course, version: Version) -> bool:

@@ -42,8 +42,14 @@ from autograder.course import Course
 from autograder.policy import Policy, policy, set_policy
 from autograder.protocol import PartResult
 from autograder.results import Result, Status
+from autograder.server import views
 from autograder.server.app import MAX_BODY_BYTES, SANDBOXED_CSP, create_app
-from autograder.settings import HANDIN_WINDOW, HANDINS_PER_WINDOW, MAX_SUBMISSION_BYTES
+from autograder.settings import (
+    FEEDBACK_POLICY,
+    HANDIN_WINDOW,
+    HANDINS_PER_WINDOW,
+    MAX_SUBMISSION_BYTES,
+)
 
 with warnings.catch_warnings():  # "install httpx2 instead": starlette's own test client
     warnings.simplefilter("ignore", StarletteDeprecationWarning)
@@ -251,11 +257,16 @@ def stored(course: Course) -> tuple:
 
 
 def grade(course: Course, vid: int, *, feedback: str | None = None,
-          points: tuple[float, ...] = POINTS) -> None:
+          points: tuple[float, ...] = POINTS, hints: str | None = None) -> None:
     """Record a result of version ``vid`` as a worker does (lease its job, complete it), with
-    ``feedback`` as its feedback page's HTML."""
+    ``feedback`` as its feedback page's HTML and ``hints`` as its page at the ``hints`` level
+    (as the server keeps it once made)."""
     version = course.store.version(vid)
     job = course.store.claim(OWNER, version_id=vid)
+    if hints is not None:
+        path = views.page_path(course, version, "hints", job.id)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(hints)
     parts = [PartResult(p.grade_id, pts, p.points, "a sentence")
              for p, pts in zip(registry.get(version.assignment).parts, points, strict=True)]
     page = ""
@@ -1110,7 +1121,8 @@ def test_a_students_string_on_a_page_stays_inert(shared: Shared) -> None:
 # ---------------------------------------------------------------------- 6. feedback policy
 def _graded(site: Site, student: str) -> int:
     vid = accepted(api_hand_in(site.client, site.token(student), A, own(site.course, A, student)))
-    grade(site.course, vid, feedback=f"<!doctype html><p>{student}'s feedback</p>")
+    grade(site.course, vid, feedback=f"<!doctype html><p>{student}'s feedback</p>",
+          hints=f"<!doctype html><p>{student}'s hints</p>")
     return vid
 
 
@@ -1123,20 +1135,27 @@ def _sub(site: Site, student: str, vid: int) -> dict[str, Any]:
     return site.client.get(f"/api/submissions/{vid}", headers=bearer(site.token(student))).json()
 
 
-def test_the_default_policy_shows_the_score_before_the_due_date_and_feedback_after(
+def test_the_default_policy_shows_hints_before_the_due_date_and_full_feedback_after(
         site: Site) -> None:
     deadlines.set_due(site.course, A, iso(now() + timedelta(days=7)))
     vid = _graded(site, "ann")
     ann = site.session(site.token("ann"))
     entry = _entry(site, "ann")
-    assert entry["policy"] == Policy("score", "full").describe()
+    assert entry["policy"] == Policy("hints", "full").describe() and entry["level"] == "hints"
     assert (entry["state"], entry["score"], entry["max_score"]) == ("graded", 3.0, 6.0)
+    url = f"/submissions/{vid}/feedback"
     for sub in (entry["submission"], _sub(site, "ann", vid)):
-        assert (sub["score"], sub["max_score"], sub["feedback_url"]) == (3.0, 6.0, None)
+        assert (sub["score"], sub["max_score"], sub["feedback_url"]) == (3.0, 6.0, url)
         assert [(p["title"], p["points"], p["max_points"]) for p in sub["parts"]] == [
             (p.title, pts, p.points) for p, pts in zip(registry.get(A).parts, POINTS, strict=True)]
-    url, no_page = f"/submissions/{vid}/feedback", (
-        "There is no feedback page to show for this hand-in (yet): see your page for its score.")
+    r = ann.client.get(url)  # the page of the hints level, never the full one
+    assert r.status_code == 200 and "ann's hints" in r.text and "ann's feedback" not in r.text
+    assert "3 of 6" in ann.client.get("/").text
+
+    set_policy(site.course, A, Policy("score", "full"))  # the score only: no page at all
+    no_page = ("There is no feedback page to show for this hand-in (yet): see your page for its "
+               "score.")
+    assert _sub(site, "ann", vid)["feedback_url"] is None
     refused(ann.client.get(url), 404, no_page)
     refused(site.client.get(url, headers=bearer(site.token("ann"))), 404, no_page)
     page = ann.client.get("/").text
@@ -1155,10 +1174,10 @@ def test_an_extension_keeps_its_student_before_the_due_date(site: Site) -> None:
     ann_v, bob_v = _graded(site, "ann"), _graded(site, "bob")
     until = deadlines.extend(site.course, A, "ann", iso(now() + timedelta(days=2)))
     entry = _entry(site, "ann")
-    assert entry["extension_until"] == iso(until) and entry["level"] == "score"
-    assert entry["score"] == 3.0 and entry["submission"]["feedback_url"] is None
-    refused(site.session(site.token("ann")).client.get(f"/submissions/{ann_v}/feedback"), 404,
-            "There is no feedback page to show")
+    assert entry["extension_until"] == iso(until) and entry["level"] == "hints"
+    assert entry["score"] == 3.0
+    r = site.session(site.token("ann")).client.get(f"/submissions/{ann_v}/feedback")
+    assert r.status_code == 200 and "ann's hints" in r.text  # not yet the full page
     assert _entry(site, "bob")["extension_until"] is None
     assert _sub(site, "bob", bob_v)["feedback_url"] == f"/submissions/{bob_v}/feedback"
     assert site.session(site.token("bob")).client.get(
@@ -1187,11 +1206,12 @@ def test_policy_none_hides_the_score_before_the_due_date(site: Site) -> None:
 
 def test_the_due_instant_itself_counts_as_after_the_due_date() -> None:
     due = datetime(2026, 3, 9, 22, 59, tzinfo=UTC)
-    default = Policy("score", "full")
+    default = Policy(**FEEDBACK_POLICY)
+    assert default == Policy("hints", "full")
     assert default.level(due, now=due) == "full"
-    assert default.level(due, now=due - timedelta(seconds=1)) == "score"
-    assert default.level(due, now=due - timedelta(microseconds=1)) == "score"
-    assert default.level(None, now=due + timedelta(days=365)) == "score"  # no due date: before
+    assert default.level(due, now=due - timedelta(seconds=1)) == "hints"
+    assert default.level(due, now=due - timedelta(microseconds=1)) == "hints"
+    assert default.level(None, now=due + timedelta(days=365)) == "hints"  # no due date: before
     assert Policy("none", "score").level(due, now=due - timedelta(seconds=1)) == "none"
     assert Policy("none", "score").level(due, now=due) == "score"
 

@@ -1,0 +1,306 @@
+"""The feedback page, in one place: its layout (the template), its styles, the order of its
+cells, the shapes of the outputs the grader writes into them, and what each feedback level
+shows (:mod:`autograder.policy`).
+
+Two moments use it:
+
+- grading (``nbgrader_ext.RecordChecks``): the test cells get :func:`part_outputs` (the full
+  sentence on stdout and the points as the single ``execute_result`` that nbgrader's
+  ``determine_grade`` reads), the figure cells :func:`figure_output`, and the submission time
+  goes under the top as a marked cell (:func:`late_cell`);
+- feedback (``nbgrader_ext.PageAtLevel`` and ``AddDrawings``): :func:`arrange` puts the
+  grading report of the student's level on top (:func:`report_markdown`: the parts by their
+  titles, their points and, as the level allows, the hint or the full sentence), rewrites each
+  test cell to the sentence of that level with its format-check code and its points output
+  hidden; drawings are added at the ``full`` level only. The page is rendered with this
+  package's template (``templates/autograder_feedback``: nbgrader's feedback template with a
+  viewport tag, a language, no remote script and :data:`STYLE`; nbgrader's "Test cell" list
+  is not shown, the report names the parts).
+
+What each level shows of a part (the same words as :func:`autograder.policy.Policy.describe`):
+
+===========  ==========================================================================
+``none``     that the notebook was graded: no score, no part
+``score``    the score, the points off for lateness, each part's title and points
+``hints``    and each part's hint: what is wrong and why, nothing of the key (an empty
+             hint reads "wrong"); no drawing, no expected value, no hidden probe
+``full``     and the grader's full sentence, and the drawings of the student's answer
+===========  ==========================================================================
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+from nbformat import NotebookNode
+from nbformat.v4 import new_markdown_cell, new_output
+
+from .policy import LEVELS, check_level
+from .protocol import Part, PartResult
+from .results import Result
+from .settings import MAX_LINE_CHARS, MAX_SENTENCE_CHARS, MAX_TRACEBACK_LINES
+
+#: The template folder (``HTMLExporter.extra_template_basedirs``), the template's name and
+#: its file (not ``index.html.j2``: it extends nbgrader's file of that name).
+TEMPLATES = Path(__file__).parent / "templates"
+TEMPLATE = "autograder_feedback"
+TEMPLATE_FILE = "page.html.j2"
+#: Metadata key marking the cells this module adds (so a level can find and drop them).
+MARK = "autograder_page"
+
+#: The page's own styles. Pictures shrink to the column (a drawing is 1080 px wide), long code
+#: and wide tables scroll inside their own box, prompts ("In [ ]", "Out[ ]") are not shown and
+#: take no width (nbgrader's 21ex prompt column left a phone 200 px of text), tables get rules.
+STYLE = """<style id="autograder-feedback">
+html { -webkit-text-size-adjust: 100%; text-size-adjust: 100%; }
+body { margin: 0; padding: 0.5rem; font-size: 16px; line-height: 1.45; color: #1a1a1a; }
+#notebook-container, .container { width: auto; max-width: 62rem; padding: 0; margin: 0 auto;
+  box-shadow: none; }
+div.prompt, div.input_prompt, div.output_prompt { display: none; }
+div.inner_cell, div.output_subarea { max-width: 100%; min-width: 0; }
+div.cell { padding: 0.2rem 0; }
+img, svg, iframe, figure { max-width: 100%; height: auto; }
+pre { white-space: pre; overflow-x: auto; max-width: 100%; }
+div.nbgrader_cell .panel-heading { height: auto; padding: 0.3em 0.6em; }
+div.nbgrader_cell .panel-heading a { color: #0b57a4; }
+.rendered_html table, .feedback-drawing table { display: block; max-width: 100%;
+  overflow-x: auto; border-collapse: collapse; margin: 0.6em 0; }
+.rendered_html th, .rendered_html td, .feedback-drawing th, .feedback-drawing td {
+  border: 1px solid #999; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
+.rendered_html th, .feedback-drawing th { background: #eef1f5; }
+.rendered_html tr:nth-child(even) td { background: #fafafa; }
+.output_stdout pre { white-space: pre-wrap; overflow-wrap: anywhere; }
+a.anchor-link { display: none; }
+@media (max-width: 600px) {
+  .rendered_html h1 { font-size: 1.6rem; } .rendered_html h2 { font-size: 1.35rem; } }
+</style>"""
+
+_REMOTE = re.compile(r"<script[^>]+src=\"https?://[^\"]*\"[^>]*>\s*</script>", re.S)
+
+
+# ---------------------------------------------------------------- the rendered page
+def exporter_config(extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``HTMLExporter`` settings for nbgrader's ``generate_feedback``: this module's template
+    (on nbgrader's feedback template, whose folder must then be given too: nbgrader adds it
+    only when ``extra_template_basedirs`` is unset), no MathJax URL, no prompts."""
+    import nbgrader
+
+    nbgrader_templates = (Path(nbgrader.__file__).parent / "server_extensions" / "formgrader"
+                          / "templates")
+    return {"template_name": TEMPLATE, "template_file": TEMPLATE_FILE, "mathjax_url": "",
+            "extra_template_basedirs": [str(TEMPLATES), str(nbgrader_templates)],
+            "exclude_input_prompt": True, "exclude_output_prompt": True, **(extra or {})}
+
+
+def polished(html: str) -> str:
+    """The page without remote scripts, with :data:`STYLE` before ``</head>`` (once: the
+    template already puts it there; a page rendered otherwise gets it here).
+
+    >>> polished('<head><script src="https://cdn.x/y.js"></script></head>').count("<style")
+    1
+    >>> "cdn.x" in polished('<head><script src="https://cdn.x/y.js"></script></head>')
+    False
+    """
+    html = _REMOTE.sub("", html)
+    if 'id="autograder-feedback"' not in html:
+        html = html.replace("</head>", STYLE + "\n</head>", 1)
+    return html
+
+
+# ---------------------------------------------------------------- what a level shows
+def shows(level: str, what: str) -> bool:
+    """Whether ``level`` shows ``what`` (the lowest level showing it and all above do).
+
+    >>> shows("hints", "score"), shows("hints", "sentence"), shows("score", "hint")
+    (True, False, False)
+    """
+    lowest = {"score": "score", "parts": "score", "hint": "hints", "traceback": "hints",
+              "sentence": "full", "drawing": "full"}[what]
+    return LEVELS.index(check_level(level)) >= LEVELS.index(lowest)
+
+
+def hint_of(part: PartResult) -> str:
+    """What the ``hints`` level says of a part: "right" at full points, else its hint, or
+    "wrong" when the check gave none (a hint never holds the key: see ``Verdict.hint``).
+
+    >>> hint_of(PartResult("t", 2.0, 2.0, "x = 1.5: right."))
+    'right.'
+    >>> hint_of(PartResult("t", 0.0, 2.0, "x = 1.5: wrong, expected 3 (off by 50 %)."))
+    'wrong.'
+    >>> hint_of(PartResult("t", 1.0, 2.0, "...", "a factor 2 is missing."))
+    'a factor 2 is missing.'
+    """
+    if part.hint.strip():
+        return part.hint.strip()
+    return "right." if part.points >= part.max_points else "wrong."
+
+
+def said(part: PartResult, level: str) -> str:
+    """The sentence of ``part`` at ``level`` ("" when the level shows none)."""
+    if shows(level, "sentence"):
+        return part.message
+    return hint_of(part) if shows(level, "hint") else ""
+
+
+def _titles(parts: tuple[Part, ...] | list[Part]) -> dict[str, str]:
+    return {p.grade_id: p.title for p in parts}
+
+
+def report_markdown(result: Result, level: str = "full",
+                    parts: tuple[Part, ...] | list[Part] = ()) -> str:
+    """The report on top of the page: status, score, one table row per part by its title
+    (``parts``: the exercise's; a part without one goes by its grade id), failing cells.
+
+    >>> from autograder.results import Status
+    >>> r = Result("a", "s", Status.GRADED, parts=[PartResult("t", 1.0, 2.0, "x: wrong.")])
+    >>> print(report_markdown(r, "full", [Part("t", 2.0, "a) The ratio")]))
+    ## Grading report
+    <BLANKLINE>
+    Status: graded. Score: 1 of 2.
+    <BLANKLINE>
+    | Part | Points | What the grader says |
+    | --- | --- | --- |
+    | a) The ratio | 1 / 2 | x: wrong. |
+    >>> print(report_markdown(r, "none"))
+    ## Grading report
+    <BLANKLINE>
+    Status: graded.
+    """
+    status = f"Status: {result.status.sentence}."
+    if shows(level, "score"):
+        status += f" Score: {result.score:g} of {result.max_score:g}."
+    lines = ["## Grading report", "", status]
+    if result.message and shows(level, "score"):
+        lines += ["", _escape(result.message)]
+    lines += _parts_table(result, level, _titles(parts))
+    if shows(level, "traceback"):
+        for cell in result.cells:
+            lines += ["", f"Cell {cell.index}: {_escape(cell.message)}"]
+            lines += _code_block(cell.traceback)
+    return "\n".join(lines).rstrip("\n")
+
+
+def _parts_table(result: Result, level: str, titles: dict[str, str]) -> list[str]:
+    if not result.parts or not shows(level, "parts"):
+        return []
+    words = shows(level, "hint")
+    head = "| Part | Points |" + (" What the grader says |" if words else "")
+    rule = "| --- | --- |" + (" --- |" if words else "")
+    rows = [f"| {_escape(titles.get(p.grade_id, p.grade_id))} | {p.points:g} / "
+            f"{p.max_points:g} |" + (f" {_escape(said(p, level))} |" if words else "")
+            for p in result.parts]
+    return ["", head, rule, *rows]
+
+
+def _code_block(text: str) -> list[str]:
+    """An indented Markdown code block (literal text: every line is indented, so student text
+    cannot end it), capped in lines.
+
+    >>> for line in _code_block("cell 4, line 1\\n----> 1 1/0\\nZeroDivisionError: x"):
+    ...     print(repr(line))
+    ''
+    '        cell 4, line 1'
+    '        ----> 1 1/0'
+    '        ZeroDivisionError: x'
+    ''
+    """
+    rows = [r.rstrip() for r in str(text or "").splitlines() if r.strip()]
+    if not rows:
+        return []
+    if len(rows) > MAX_TRACEBACK_LINES:
+        rows = rows[:MAX_TRACEBACK_LINES - 1] + [f"[... {len(rows) - MAX_TRACEBACK_LINES + 1} "
+                                                 "more lines]"]
+    return [""] + ["        " + r[:MAX_LINE_CHARS] for r in rows] + [""]
+
+
+def _escape(text: str) -> str:
+    """Student-influenced text, capped and kept from being read as Markdown/HTML."""
+    text = str(text)[:MAX_SENTENCE_CHARS].replace("\n", " ")
+    for ch in "\\`*_[]<>#|":
+        text = text.replace(ch, "\\" + ch)
+    return text
+
+
+# ---------------------------------------------------------------- output shapes
+def part_outputs(part: PartResult) -> list:
+    """What grading writes into a test cell: the full sentence (stdout) and the points as the
+    cell's single ``execute_result`` (``nbgrader.utils.determine_grade`` reads it)."""
+    return [new_output("stream", name="stdout", text=part.message + "\n"),
+            new_output("execute_result", data={"text/plain": repr(float(part.points))},
+                       execution_count=None)]
+
+
+def shown_outputs(part: PartResult, level: str, title: str) -> list:
+    """What the page shows in a test cell at ``level``: its title, points and sentence as one
+    line (nothing at ``none``). No ``execute_result``: the points are in the line (nbgrader
+    reads the grade from the gradebook by then, not from the cell)."""
+    if not shows(level, "score"):
+        return []
+    text = f"{title}: {part.points:g} / {part.max_points:g}"
+    sentence = said(part, level)
+    return [new_output("stream", name="stdout",
+                       text=text + (f". {sentence}" if sentence else ".") + "\n")]
+
+
+def figure_output(png_base64: str) -> NotebookNode:
+    """The student's own figure, as an ``<img>`` with alt text (an image/png output gets
+    nbconvert's "No description has been provided for this image")."""
+    img = (f'<img alt="Your figure, as your notebook drew it" '
+           f'src="data:image/png;base64,{png_base64}">')
+    return new_output("display_data", data={"text/html": img, "text/plain": "<your figure>"})
+
+
+def note(text: str) -> NotebookNode:
+    """A plain-text output (``display_data``: a stderr stream would zero a test cell)."""
+    return new_output("display_data", data={"text/plain": text})
+
+
+def drawing_output(fragment: str) -> NotebookNode:
+    """A drawing of the student's answer (an exercise's HTML fragment)."""
+    return new_output("display_data", data={"text/html": fragment,
+                                            "text/plain": "<a drawing of your answer>"})
+
+
+def late_cell(sentence: str) -> NotebookNode:
+    """The submission-time cell (marked: a level that shows no score drops it)."""
+    cell = new_markdown_cell(f"**Submission time.** {sentence}")
+    cell.metadata[MARK] = "late"
+    return cell
+
+
+# ---------------------------------------------------------------- cell order
+def _kept(cell: NotebookNode, level: str) -> bool:
+    """Whether a cell of the recorded notebook stays on the page: not a report (made again
+    here; notebooks graded before the report moved here hold one unmarked, with the full
+    sentences), the submission time only from ``score`` up."""
+    mark = cell.metadata.get(MARK)
+    if mark == "report" or (cell.cell_type == "markdown" and "nbgrader" not in cell.metadata
+                            and cell.source.startswith("## Grading report")):
+        return False
+    legacy_late = (cell.cell_type == "markdown" and "nbgrader" not in cell.metadata
+                   and cell.source.startswith("**Submission time.**"))
+    return shows(level, "score") if mark == "late" or legacy_late else True
+
+
+def arrange(nb: NotebookNode, result: Result, level: str, parts: tuple[Part, ...],
+            is_test: Any, grade_id: Any) -> NotebookNode:
+    """``nb`` (as grading recorded it) as the page shows it at ``level``: the report on top,
+    then the submission time (from ``score`` up), then the notebook; each test cell's code
+    hidden and its outputs those of :func:`shown_outputs`. ``is_test`` and ``grade_id`` read
+    a cell (:mod:`autograder.notebooks`)."""
+    check_level(level)
+    titles = _titles(parts)
+    recorded = {p.grade_id: p for p in result.parts}
+    cells = [c for c in nb.cells if _kept(c, level)]
+    for cell in cells:
+        if cell.cell_type == "code" and is_test(cell):
+            gid = grade_id(cell)
+            cell.metadata.setdefault("transient", {})["remove_source"] = True
+            part = recorded.get(gid)
+            cell.outputs = shown_outputs(part, level, titles.get(gid, gid)) if part else []
+    report = new_markdown_cell(report_markdown(result, level, parts))
+    report.metadata[MARK] = "report"
+    nb.cells = [report, *cells]
+    return nb
