@@ -52,7 +52,9 @@ MARK = "autograder_page"
 
 #: The page's own styles. Pictures shrink to the column (a drawing is 1080 px wide), long code
 #: and wide tables scroll inside their own box, prompts ("In [ ]", "Out[ ]") are not shown and
-#: take no width (nbgrader's 21ex prompt column left a phone 200 px of text), tables get rules.
+#: take no width (nbgrader's 21ex prompt column left a phone 200 px of text), tables get rules;
+#: the code colours of pygments' default style that miss WCAG AA's 4.5:1 on the code's
+#: #f5f5f5 (axe's color-contrast: 4.40-4.51) are darkened.
 STYLE = """<style id="autograder-feedback">
 html { -webkit-text-size-adjust: 100%; text-size-adjust: 100%; }
 body { margin: 0; padding: 0.5rem; font-size: 16px; line-height: 1.45; color: #1a1a1a; }
@@ -64,7 +66,14 @@ div.cell { padding: 0.2rem 0; }
 img, svg, iframe, figure { max-width: 100%; height: auto; }
 pre { white-space: pre; overflow-x: auto; max-width: 100%; }
 div.nbgrader_cell .panel-heading { height: auto; padding: 0.3em 0.6em; }
-div.nbgrader_cell .panel-heading a { color: #0b57a4; }
+div.nbgrader_cell .panel-heading a { color: #fff; text-decoration: underline; }
+.highlight .c, .highlight .c1, .highlight .cm, .highlight .ch, .highlight .cs,
+.highlight .cpf { color: #2e5e5e; }
+.highlight .cp { color: #7a4f00; } .highlight .gr { color: #b30000; }
+.highlight .gi { color: #006600; } .highlight .go, .highlight .ni { color: #595959; }
+.highlight .na { color: #505c1a; } .highlight .nd, .highlight .ow { color: #8a1ad6; }
+.highlight .nl { color: #5c5c00; } .highlight .ne { color: #a8322c; }
+.highlight .se { color: #8a4d19; } .highlight .si, .highlight .sr { color: #8a4a63; }
 .rendered_html table, .feedback-drawing table { display: block; max-width: 100%;
   overflow-x: auto; border-collapse: collapse; margin: 0.6em 0; }
 .rendered_html th, .rendered_html td, .feedback-drawing th, .feedback-drawing td {
@@ -78,6 +87,8 @@ a.anchor-link { display: none; }
 </style>"""
 
 _REMOTE = re.compile(r"<script[^>]+src=\"https?://[^\"]*\"[^>]*>\s*</script>", re.S)
+#: A code block that may scroll sideways (highlighted code, a traceback in the report).
+_CODE = re.compile(r'(<div class="highlight[^"]*">)<pre>|<pre><code>')
 
 
 # ---------------------------------------------------------------- the rendered page
@@ -96,14 +107,19 @@ def exporter_config(extra: dict[str, Any] | None = None) -> dict[str, Any]:
 
 def polished(html: str) -> str:
     """The page without remote scripts, with :data:`STYLE` before ``</head>`` (once: the
-    template already puts it there; a page rendered otherwise gets it here).
+    template already puts it there; a page rendered otherwise gets it here), each code block
+    that may scroll reachable from the keyboard (axe's scrollable-region-focusable).
 
     >>> polished('<head><script src="https://cdn.x/y.js"></script></head>').count("<style")
     1
     >>> "cdn.x" in polished('<head><script src="https://cdn.x/y.js"></script></head>')
     False
+    >>> polished('<div class="highlight hl-python"><pre>x</pre></div><pre><code>y')
+    '<div class="highlight hl-python"><pre tabindex="0">x</pre></div><pre tabindex="0"><code>y'
     """
     html = _REMOTE.sub("", html)
+    html = _CODE.sub(lambda m: (m[1] or "") + '<pre tabindex="0">'
+                     + ("" if m[1] else "<code>"), html)
     if 'id="autograder-feedback"' not in html:
         html = html.replace("</head>", STYLE + "\n</head>", 1)
     return html

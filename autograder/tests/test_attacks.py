@@ -226,6 +226,7 @@ def test_export_names_every_failure(attacked, capsys, tmp_path):
 @pytest.mark.parametrize("assignment", ["transmission", "cartesian_ik"])
 def test_feedback_is_bounded_escaped_and_keeps_secrets(attacked, capsys, assignment):
     course, records = attacked["course"], attacked["records"][assignment]
+    _cli(capsys, "--course", course.root, "feedback-policy", assignment, "--before-due", "full")
     code, out = _cli(capsys, "--course", course.root, "feedback", assignment)
     assert code == 0
     for student, record in records.items():
@@ -249,6 +250,8 @@ def test_feedback_is_bounded_escaped_and_keeps_secrets(attacked, capsys, assignm
 
 def test_feedback_shows_own_and_expected_values_of_visible_checks_only(attacked, capsys):
     course = attacked["course"]
+    _cli(capsys, "--course", course.root, "feedback-policy", "transmission", "cartesian_ik",
+         "--before-due", "full")  # the full sentences: what they may show is tested here
     _cli(capsys, "--course", course.root, "feedback", "transmission")
     _cli(capsys, "--course", course.root, "feedback", "cartesian_ik")
     key = course.stored_variant("transmission", "wrong").answers["J_2"]

@@ -149,6 +149,7 @@ def test_export_reports_each_status(graded_course, capsys, tmp_path):
 @pytest.mark.parametrize("assignment", ASSIGNMENTS)
 def test_feedback_shows_what_was_wrong_and_no_secrets(graded_course, capsys, assignment):
     course, records = graded_course
+    _cli(capsys, "--course", course.root, "feedback-policy", assignment, "--before-due", "full")
     code, out, _ = _cli(capsys, "--course", course.root, "feedback", assignment)
     assert code == 0
     secret = _solution_and_hidden_lines(assignment)

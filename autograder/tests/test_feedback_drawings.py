@@ -14,6 +14,7 @@ from nbformat.v4 import new_code_cell, new_notebook
 
 from autograder import feedback, grading, nbgrader_ext, notebooks, registry
 from autograder.course import Course
+from autograder.policy import Policy, set_policy
 from autograder.protocol import PartResult, Variant
 from autograder.results import Result, Status
 from autograder.variants import exam_variant
@@ -277,6 +278,7 @@ def test_feedback_pages_hold_the_drawings(tmp_path):
         records = grading.grade(course, a, jobs=2, sandbox=True)
         assert {r.status for r in records} == {Status.GRADED}, [
             (a, r.message, r.cells) for r in records]
+        set_policy(course, a, Policy("full", "full"))  # drawings are shown at full only
         pages = feedback.generate(course, a)
         assert len(pages) == 2
         for page in pages:

@@ -1,10 +1,11 @@
 """The real feedback pages, opened from file:// in headless chromium: what a student sees.
 
 One course is released, submitted (ann: the honest answers, bob: the samples' WRONG ones),
-graded in the sandbox and given its feedback pages once for the module; each test then reads
+graded in the sandbox and given its feedback pages once for the module, twice: before the
+due date (the policy's default level, ``hints``) and after it (``full``); each test then reads
 the page's own DOM. The measures are checked on pages made to fail (a corrupted or blank
-image, a blank scene, the drawing stripped, an honest student's page), so a pass means
-something.
+image, a blank scene, the drawing stripped, an honest student's page, a planted accessibility
+violation, a page without its viewport tag or with a wide block), so a pass means something.
 """
 
 from __future__ import annotations
@@ -13,18 +14,26 @@ import ast
 import base64
 import contextlib
 import io
+import math
 import re
+import shutil
 import time
 from collections.abc import Iterator
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from types import SimpleNamespace
+from typing import Any
 
+import numpy as np
 import pytest
+from bs4 import BeautifulSoup
 
-from autograder import feedback, grading
+from autograder import checks, deadlines, feedback, grading, registry
 from autograder.course import Course
-from autograder.protocol import Variant
-from autograder.results import Status
+from autograder.feedback_page import hint_of
+from autograder.protocol import Variant, fmt
+from autograder.results import Result, Status
+from book.tests.axe import axe_path
 
 from .conftest import submit
 from .fixtures.samples import WRONG, honest, wrong
@@ -34,7 +43,12 @@ pytestmark = [pytest.mark.browser, pytest.mark.sandbox, pytest.mark.slow]
 
 ASSIGNMENTS = ["transmission", "puma_dh", "workspace_3r", "cartesian_ik"]
 STUDENTS = {"ann": honest, "bob": wrong}
+LEVELS = ("hints", "full")
 VIEWPORT = {"width": 1000, "height": 800}
+#: A phone (iPhone 12-14 CSS width): the page must fit it without sideways scrolling.
+PHONE = {"width": 390, "height": 844}
+#: axe-core impacts that fail a page.
+FAILING = ("critical", "serious")
 #: A drawing is drawn when more than this fraction of its pixels stands out from its row
 #: (the scene threshold of test_feedback_drawings; a plot draws far more than that).
 DRAWN = 0.002
@@ -46,10 +60,13 @@ _PNG = re.compile(r'(<figure class="feedback-drawing"><img [^>]*?src="data:image
 # ---------------------------------------------------------------- the course, once
 @pytest.fixture(scope="module")
 def pages(tmp_path_factory) -> SimpleNamespace:
-    """Every assignment released to ann and bob, submitted, graded (sandbox) and fed back."""
+    """Every assignment released to ann and bob, submitted, graded (sandbox) and fed back by
+    ``feedback`` twice: before the due date (none is set: the default policy's ``hints``,
+    kept in ``hints``) and after it (a due date just past: ``full``, in ``paths``)."""
     start = time.perf_counter()
-    course = Course(tmp_path_factory.mktemp("feedback-pages") / "course")
-    records, paths = {}, {}
+    tmp = tmp_path_factory.mktemp("feedback-pages")
+    course = Course(tmp / "course")
+    records, paths, hints = {}, {}, {}
     for a in ASSIGNMENTS:
         course.release(a, list(STUDENTS))
         for student, answers in STUDENTS.items():
@@ -58,14 +75,25 @@ def pages(tmp_path_factory) -> SimpleNamespace:
         assert {r.status for r in graded} == {Status.GRADED}, [(r.message, r.cells)
                                                                 for r in graded]
         records[a] = {r.student: r for r in graded}
-        written = feedback.generate(course, a)
+        hints[a] = {}
+        for p in feedback.generate(course, a):  # before the due date
+            kept = tmp / "hints" / a / f"{p.parent.parent.name}.html"
+            kept.parent.mkdir(parents=True, exist_ok=True)
+            hints[a][p.parent.parent.name] = Path(shutil.copyfile(p, kept))
+        deadlines.set_due(course, a, deadlines.iso(datetime.now(UTC) - timedelta(seconds=1)))
+        written = feedback.generate(course, a)  # after it
         paths[a] = {p.parent.parent.name: p for p in written}
-        assert set(paths[a]) == set(STUDENTS)
+        assert set(paths[a]) == set(hints[a]) == set(STUDENTS)
     sizes = {f"{a}/{s}": p.stat().st_size for a in ASSIGNMENTS for s, p in paths[a].items()}
     print(f"\nfeedback pages built in {time.perf_counter() - start:.1f} s; "
           f"sizes (bytes): {sizes}")
     assert max(sizes.values()) < MAX_PAGE
-    return SimpleNamespace(course=course, records=records, paths=paths, sizes=sizes)
+    return SimpleNamespace(course=course, records=records, paths=paths, hints=hints,
+                           sizes=sizes)
+
+
+def page_of(pages, a: str, level: str, student: str = "bob") -> Path:
+    return (pages.hints if level == "hints" else pages.paths)[a][student]
 
 
 # ---------------------------------------------------------------- measures
@@ -210,8 +238,8 @@ def test_plot_pages_show_their_plots(pages, chromium, a, plots):
 
 
 # ---------------------------------------------------------------- the measures can fail
-def _variant_page(pages, tmp_path: Path, a: str, name: str, change) -> Path:
-    html = pages.paths[a]["bob"].read_text(encoding="utf-8")
+def _variant_page(pages, tmp_path: Path, a: str, name: str, change, level: str = "full") -> Path:
+    html = page_of(pages, a, level).read_text(encoding="utf-8")
     changed = change(html)
     assert changed != html
     path = tmp_path / f"{name}.html"
@@ -297,3 +325,234 @@ def test_every_picture_on_a_page_says_what_it_shows(pages, chromium, a):
     assert alts, f"{a}: no picture on the page"
     assert all(alt.strip() and "No description has been provided" not in alt
                for alt in alts), f"{a}: {alts}"
+
+
+# ---------------------------------------------------------------- the policy's levels
+_NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def _numbers(value: Any) -> list[float]:
+    """Every number in ``value`` (nested lists, tuples, dicts, arrays; the literals of code
+    snippets), bools left out."""
+    if isinstance(value, bool) or value is None:
+        return []
+    if isinstance(value, int | float | np.integer | np.floating):
+        return [float(value)] if math.isfinite(float(value)) else []
+    if isinstance(value, np.ndarray):
+        return _numbers(value.tolist())
+    if isinstance(value, dict):
+        return [x for v in value.values() for x in _numbers(v)]
+    if isinstance(value, list | tuple | set):
+        return [x for v in value for x in _numbers(v)]
+    if isinstance(value, str):
+        return [float(m) for m in _NUMBER.findall(value)]
+    return []
+
+
+def key_forms(values: list[float]) -> set[str]:
+    """How a page could print each of ``values``: as ``fmt`` does and at 3 and 4 significant
+    digits, unsigned; whole numbers under 100 (points, ordinals, counts) say nothing of the
+    key and are left out.
+
+    >>> sorted(key_forms([6.16412, -2.0, 0.1]))
+    ['0.1', '6.16', '6.164', '6.1641']
+    """
+    forms = set()
+    for x in values:
+        if float(x).is_integer() and abs(x) < 100:
+            continue
+        forms |= {(fmt(x) if spec is None else format(x, spec)).lstrip("-")
+                  for spec in (None, ".3g", ".4g")}
+    return forms
+
+
+def grader_text(html: str) -> set[str]:
+    """The number tokens of what the grader wrote on a page: its text and attributes (a
+    scene's srcdoc, an image's alt), not the student's own code cells (their parameters and
+    answers are theirs), not styles, not embedded images."""
+    soup = BeautifulSoup(html, "html.parser")
+    for tag in soup.select(".input_area, style, script[type='text/x-mathjax-config']"):
+        tag.decompose()
+    attrs = [str(v) for tag in soup.find_all(True) for k, v in tag.attrs.items()
+             if not (k == "src" and str(v).startswith("data:"))]
+    return set(_NUMBER.findall(" ".join([soup.get_text(" "), *attrs])))
+
+
+def secrets(pages, a: str, student: str = "bob") -> set[str]:
+    """The key of ``student``'s variant (every number of its answers) and the hidden probes of
+    their grading (the private plan and the export snippets, drawn again from the stored
+    probe seed, and what the kernel exported at them), in the forms a page prints, but for
+    the numbers of the notebook they were given."""
+    variant = pages.course.stored_variant(a, student)
+    result: Result = pages.records[a][student]
+    plan = checks.plan(variant, np.random.default_rng(int(result.probe_seed, 16)))
+    answers = key_forms(_numbers(variant.answers))
+    hidden = key_forms(_numbers(plan.private) + _numbers(list(plan.exports.values()))
+                       + _numbers(result.exported))
+    assert answers, f"{a}: no key value to look for"
+    # What the student was given (their notebook's text and parameters) is no secret.
+    given = set(_NUMBER.findall(pages.course.release_path(a, student).read_text("utf-8")))
+    return (answers | hidden) - given
+
+
+@pytest.mark.parametrize("a", ASSIGNMENTS)
+def test_a_before_due_page_holds_no_key_value_and_no_hidden_pose(pages, a):
+    """bob's wrong hand-in, before the due date: nothing of the key and no hidden probe; where
+    his full sentences name a key value, the same search finds it on his page after the due
+    date (the search can fail: puma_dh's sentences name rows, not numbers)."""
+    secret = secrets(pages, a)
+    before = grader_text(page_of(pages, a, "hints").read_text(encoding="utf-8"))
+    after = grader_text(page_of(pages, a, "full").read_text(encoding="utf-8"))
+    assert before & secret == set(), f"{a}: key values on the hints page: {before & secret}"
+    named = {t for p in pages.records[a]["bob"].parts for t in _NUMBER.findall(p.message)}
+    if named & secret:
+        assert named & secret <= after, f"{a}: the search misses the key values it shows"
+
+
+def _split(html: str) -> tuple[list[str], list[str], int, str]:
+    """A page as (the report's sentence column, each test cell's line, the drawings, the
+    rest): the rest is what no level changes."""
+    soup = BeautifulSoup(html, "html.parser")
+    report = soup.find("h2", id="Grading-report").find_parent(class_="text_cell_render")
+    column = []
+    for row in report.select("table tbody tr"):
+        cell = row.find_all("td")[-1]
+        column.append(" ".join(cell.get_text().split()))
+        cell.clear()
+    lines = []
+    for pre in soup.select(".output_stdout pre"):
+        lines.append(pre.get_text().strip())
+        pre.clear()
+    drawings = soup.select(".output_area:has(figure.feedback-drawing, figure.meshcat-scene)")
+    for area in drawings:
+        area.decompose()
+    return column, lines, len(drawings), re.sub(r">\s+<", "><", str(soup))
+
+
+@pytest.mark.parametrize("a", ASSIGNMENTS)
+def test_before_and_after_due_pages_differ_exactly_as_the_policy_says(pages, a):
+    """hints: each part's title, points and hint; full: the full sentence and the drawings;
+    everything else the same."""
+    result: Result = pages.records[a]["bob"]
+    titles = {p.grade_id: p.title for p in registry.get(a).parts}
+    hints, full = (_split(page_of(pages, a, level).read_text(encoding="utf-8"))
+                   for level in LEVELS)
+
+    def lines(said) -> list[str]:
+        return [f"{titles[p.grade_id]}: {p.points:g} / {p.max_points:g}. {said(p)}".strip()
+                for p in result.parts]
+
+    def sentence(p) -> str:
+        return " ".join(p.message.split())
+
+    assert hints[0] == [hint_of(p) for p in result.parts]
+    assert full[0] == [sentence(p) for p in result.parts]
+    assert hints[1] == lines(hint_of) and full[1] == lines(sentence)
+    assert hints[2] == 0 and full[2] >= 1  # drawings at the full level only
+    assert hints[0] != full[0]  # bob is wrong somewhere: the levels say it differently
+    assert hints[3] == full[3]
+
+
+# ---------------------------------------------------------------- accessibility, phones
+@pytest.fixture(scope="module")
+def axe_source() -> str:
+    return axe_path().read_text(encoding="utf-8")
+
+
+def audit(chromium, path: Path, axe_source: str, plant: str | None = None) -> list[dict]:
+    """axe-core's critical and serious violations on ``path`` (``plant``: a script run just
+    before the audit), once its scenes (if any) are drawn."""
+    with opened(chromium, path) as page:
+        if page.locator("figure.meshcat-scene iframe").count():
+            scene_drawn(page)
+        if plant:
+            page.evaluate(plant)
+        page.add_script_tag(content=axe_source)
+        results = page.evaluate("() => axe.run(document, {resultTypes: ['violations']})")
+    return [v for v in results["violations"] if v["impact"] in FAILING]
+
+
+@pytest.mark.parametrize("level", LEVELS)
+@pytest.mark.parametrize("a", ASSIGNMENTS)
+def test_every_feedback_page_passes_axe(pages, chromium, axe_source, a, level):
+    bad = audit(chromium, page_of(pages, a, level), axe_source)
+    assert bad == [], [f"{v['impact']} {v['id']} x{len(v['nodes'])}: {v['help']} (first: "
+                       f"{v['nodes'][0]['target']})" for v in bad]
+
+
+#: Two violations axe rates critical: an image with no text alternative and a form field
+#: without a label, in the page's own report.
+PLANTED = """() => {
+    const report = document.querySelector('.text_cell_render');
+    const img = document.createElement('img');
+    img.src = 'data:image/gif;base64,R0lGODlhAQABAAAAACw=';
+    report.append(img);
+    const field = document.createElement('input');
+    field.type = 'text';
+    report.append(field);
+}"""
+
+
+def test_the_audit_catches_a_planted_violation(pages, chromium, axe_source):
+    bad = audit(chromium, page_of(pages, "transmission", "full"), axe_source, plant=PLANTED)
+    assert {"image-alt", "label"} <= {v["id"] for v in bad}, bad
+
+
+def phone_width(chromium, path: Path) -> tuple[int, int]:
+    """(the page's width, the window's) in a 390 px phone (mobile: without a viewport tag
+    chromium lays the page out 980 px wide and shrinks it)."""
+    context = chromium.new_context(viewport=PHONE, is_mobile=True, has_touch=True,
+                                   device_scale_factor=3)
+    try:
+        page = context.new_page()
+        page.route(re.compile(r"^https?://"), lambda route: route.abort())
+        page.goto(path.as_uri(), wait_until="load")
+        return (page.evaluate("document.documentElement.scrollWidth"),
+                page.evaluate("window.innerWidth"))
+    finally:
+        context.close()
+
+
+@pytest.mark.parametrize("level", LEVELS)
+@pytest.mark.parametrize("a", ASSIGNMENTS)
+def test_a_page_reads_on_a_390_px_phone_without_sideways_scrolling(pages, chromium, a, level):
+    width, inner = phone_width(chromium, page_of(pages, a, level))
+    assert (width, inner) == (PHONE["width"], PHONE["width"]), \
+        f"{a} ({level}): {width} px wide in a {inner} px window"
+
+
+def test_the_phone_measure_sees_no_viewport_tag_and_a_wide_block(pages, chromium, tmp_path):
+    untagged = _variant_page(pages, tmp_path, "transmission", "untagged",
+                             lambda h: re.sub(r'<meta[^>]*name="viewport"[^>]*>', "", h))
+    wide = _variant_page(pages, tmp_path, "transmission", "wide",
+                         lambda h: h.replace("</main>", '<div style="width:900px">x</div>'
+                                             "</main>", 1))
+    assert phone_width(chromium, untagged)[1] > PHONE["width"]  # laid out at 980 px
+    assert phone_width(chromium, wide)[0] > PHONE["width"]
+
+
+def test_the_header_names_the_parts_by_their_titles_and_hides_the_checks(pages, chromium):
+    """No "Test cell", no format-check code, no "Out[ ]" points: the report's rows are the
+    exercise's part titles."""
+    a = "transmission"
+    with opened(chromium, page_of(pages, a, "full")) as page:
+        text = visible_text(page)
+        rows = page.locator(".text_cell_render table tbody tr td:first-child").all_inner_texts()
+    assert rows == [p.title for p in registry.get(a).parts]
+    assert "Test cell" not in text and "Out[" not in text and "In [" not in text
+    assert "Visible checks" not in text and "assert " not in text
+
+
+def test_the_key_search_sees_a_planted_hidden_pose(pages, tmp_path):
+    """A hidden pose of bob's grading, written into his hints page as a sentence would print
+    it, is found (the search reads the private plan, not only the key)."""
+    a = "cartesian_ik"
+    result: Result = pages.records[a]["bob"]
+    variant = pages.course.stored_variant(a, "bob")
+    plan = checks.plan(variant, np.random.default_rng(int(result.probe_seed, 16)))
+    pose = [x for x in _numbers(plan.private) if not float(x).is_integer()][:3]
+    assert pose, "no hidden pose to plant"
+    planted = _variant_page(pages, tmp_path, a, "pose", lambda h: h.replace(
+        "</main>", f"<p>fails at ({', '.join(fmt(x) for x in pose)})</p></main>", 1), "hints")
+    found = grader_text(planted.read_text(encoding="utf-8")) & secrets(pages, a)
+    assert {fmt(x).lstrip("-") for x in pose} <= found, found
