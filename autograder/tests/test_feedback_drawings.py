@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from nbformat.v4 import new_code_cell, new_notebook
 
-from autograder import feedback, grading, nbgrader_ext, notebooks, registry
+from autograder import feedback, feedback_page, grading, nbgrader_ext, notebooks, registry
 from autograder.course import Course
 from autograder.policy import Policy, set_policy
 from autograder.protocol import PartResult, Variant
@@ -342,3 +342,50 @@ def test_feedback_scene_is_drawn_from_a_file(tmp_path, chromium, name, monkeypat
         page.close()
     assert errors == [] and remote == []
     assert drawn > 0.002, f"the {name} scene looks blank ({drawn})"
+
+
+# ---------------------------------------------------------------- levels (no kernel)
+def test_each_level_shows_what_the_policy_says(tmp_path):
+    """The page's notebook at each level, from one recorded notebook: ``none`` no score,
+    ``score`` the parts' titles and points, ``hints`` their hints (an empty one reads
+    "wrong."), ``full`` the sentences; the check code and the points output never show."""
+    a = "transmission"
+    parts = [PartResult("test_n_r", 2.0, 2.0, "n_r = 114.52: right."),
+             PartResult("test_J_2", 0.0, 2.0, "J_2 = 1: wrong, expected 6.1641.",
+                        "a factor is missing."),
+             PartResult("test_ddtheta_2_max", 0.0, 2.0, "expected 3.9015.")]
+    root = _course_files(tmp_path, a, {"n_r": 114.52}, parts)
+    titles = [p.title for p in registry.get(a).parts]
+    seen = {}
+    for level in ("none", "score", "hints", "full"):
+        nb = _record(root, a, _notebook([p.grade_id for p in parts]), draw=False)
+        nb.cells.insert(0, feedback_page.late_cell("Submitted late."))
+        nb, res = nbgrader_ext.PageAtLevel(course_root=str(root), level=level).preprocess(
+            nb, _resources(a))
+        report, *rest = nb.cells
+        tests = [c for c in rest if notebooks.is_test(c)]
+        assert res["autograder"]["level"] == level
+        assert all(c.metadata["transient"]["remove_source"] for c in tests)
+        assert all(o.output_type == "stream" for c in tests for o in c.outputs)
+        lines = [o.text.strip() for c in tests for o in c.outputs]
+        seen[level] = (report.source, lines, any("Submitted late" in c.source for c in rest
+                                                 if c.cell_type == "markdown"))
+    none, score, hints, full = seen.values()
+    assert "Score" not in none[0] and none[1] == [] and not none[2]
+    assert "Part" not in none[0] and not any(feedback_page._escape(t) in none[0] for t in titles)
+    assert "Score: 2 of 6." in score[0] and feedback_page._escape(titles[1]) in score[0]
+    assert score[2]  # the submission time, from score up
+    assert score[1] == [f"{t}: {p.points:g} / {p.max_points:g}." for t, p in zip(
+        titles, parts, strict=True)]
+    assert "expected" not in score[0] + hints[0] + " ".join(score[1] + hints[1])
+    assert hints[1] == [f"{titles[0]}: 2 / 2. right.", f"{titles[1]}: 0 / 2. a factor is "
+                        "missing.", f"{titles[2]}: 0 / 2. wrong."]
+    assert "expected 6.1641" in full[0] and full[1][1].endswith("expected 6.1641.")
+
+
+def test_an_unknown_level_is_refused_with_the_levels_named():
+    from autograder.course import CourseError
+    from autograder.policy import check_level
+
+    with pytest.raises(CourseError, match="use one of none, score, hints, full"):
+        check_level("most")
