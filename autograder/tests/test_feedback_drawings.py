@@ -18,6 +18,7 @@ from autograder.policy import Policy, set_policy
 from autograder.protocol import PartResult, Variant
 from autograder.results import Result, Status
 from autograder.variants import exam_variant
+from solutions import dh
 
 from .conftest import submit
 from .fixtures.samples import honest, wrong
@@ -150,10 +151,11 @@ def test_puma_dh_draws_the_students_frames_and_names_the_first_wrong_row():
     (gid, good), = _hook(name)(v, {"dh": rows, "q": q})
     assert gid == "test_dh" and good.count("<iframe") == 1
     assert "gives exactly the reference frames 0..6" in good
-    swapped = [list(r) for r in rows]
-    swapped[2] = [swapped[2][0], "0", "E", swapped[2][3]]  # the sample's wrong row 3
-    (_, bad), = _hook(name)(v, {"dh": swapped, "q": q})
-    assert "leave the reference first at frame 3: row 3" in bad
+    (_, bad), = _hook(name)(v, {"dh": _swapped(rows), "q": q})
+    assert bad.count("<iframe") == 1 and "Row 3 of your table (at your q3)" in bad
+    # a and d swapped: frame 3 sits E along z2 instead of E along x3 (x3 is normal to z2)
+    e = dh.PUMA560_DIMENSIONS["E"]
+    assert f"Your frame 3 is {100 * e * np.sqrt(2):.1f} cm from the right one" in bad
     offset = [list(r) for r in rows]
     offset[1][3] = "q2 + pi/2"  # an offset in theta, with q shifted back: the same frames
     q2 = [q[0], q[1] - np.pi / 2, *q[2:]]
@@ -163,6 +165,80 @@ def test_puma_dh_draws_the_students_frames_and_names_the_first_wrong_row():
     assert "row 5 cannot be evaluated" in broken
     assert len(bad.encode()) < 1_100_000
     assert _hook(name)(v, {"q": q}) == []
+
+
+def _swapped(rows: list) -> list:
+    """The samples' wrong table: row 3's a and d swapped."""
+    out = [list(r) for r in rows]
+    out[2] = [out[2][0], out[2][2], out[2][1], out[2][3]]
+    return out
+
+
+def _dh_feedback():
+    return registry.get("puma_dh").module.feedback
+
+
+def test_puma_dh_judges_each_link_on_its_own():
+    """A row is wrong when its own link transform is: rows after a wrong one are not."""
+    fb = _dh_feedback()
+    v = exam_variant("puma_dh")
+    rows, q = v.answers["dh"], v.answers["q"]
+    ref = [fb._reference(v)[0] @ T for T in fb.student_frames(rows, q)[0]]
+
+    def wrong(table):
+        return fb.wrong_rows([ref[0] @ T for T in fb.student_frames(table, q)[0]], ref)
+
+    assert wrong(rows) == []
+    assert wrong(_swapped(rows)) == [3]
+    two = _swapped(rows)
+    two[4] = ["-pi/2", *two[4][1:]]  # and row 5's alpha's sign
+    assert wrong(two) == [3, 5]
+
+
+def _label_gaps(layout) -> tuple[float, list[float]]:
+    """The label height and the screen gaps between every two labels of a link scene."""
+    fb = _dh_feedback()
+    spots = [s for p in layout["pairs"].values() for s in (*p["spots"], p["title_at"])]
+    gaps = [fb.screen_gap(a, b, layout["view"]) for i, a in enumerate(spots)
+            for b in spots[i + 1:]]
+    return layout["label_height"], gaps
+
+
+@pytest.mark.parametrize("row", [3, 5, 2])
+def test_puma_dh_link_scene_draws_two_frames_each_with_labels_apart(row):
+    """Only the wrong link's frames, the right pair and the student's; no two labels within
+    three label heights on screen, also where a link's two origins coincide (row 5: a = d =
+    0) or its frame i lies along the view."""
+    fb = _dh_feedback()
+    v = exam_variant("puma_dh")
+    rows, q = v.answers["dh"], v.answers["q"]
+    bad = [list(r) for r in rows]
+    bad[row - 1] = [f"({bad[row - 1][0]}) + pi/2", *bad[row - 1][1:]]  # alpha off by 90°
+    if row == 3:
+        bad = _swapped(rows)
+    ref = fb._reference(v)
+    mine = [ref[0] @ T for T in fb.student_frames(bad, q)[0]]
+    assert fb.wrong_rows(mine, ref) == [row]
+    A_mine, A_ref = fb.link_transforms(mine)[row - 1], fb.link_transforms(ref)[row - 1]
+    vis, caption = fb.link_scene(row, A_mine, A_ref, [])
+    tree = vis.window.tree["meshcat"]
+    assert sorted(tree) == ["right", "yours"]
+    for who in ("right", "yours"):
+        assert sorted(k for k in tree[who] if k.startswith("F")) == ["F0", "F1"]
+    height, gaps = _label_gaps(fb.link_pairs(row, A_mine, A_ref))
+    assert min(gaps) > 3 * height, (row, min(gaps) / height)
+    assert f"Row {row} of your table" in caption
+
+
+def test_the_label_measure_sees_labels_on_their_origins():
+    """Labels put at their frames' origins (as the arm scene puts them) fall on each other
+    where a link's origins coincide: the measure above says so."""
+    fb = _dh_feedback()
+    layout = fb.link_pairs(5, np.eye(4), np.eye(4))
+    for pair in layout["pairs"].values():
+        pair["spots"] = tuple(f[:3, 3] for f in pair["frames"])
+    height, gaps = _label_gaps(layout)
+    assert min(gaps) < 3 * height
 
 
 # ---------------------------------------------------------------- recording
@@ -296,7 +372,7 @@ def test_feedback_pages_hold_the_drawings(tmp_path):
             assert len(grid) == 961 and set(grid) <= {"0", "1"}
             assert "R_in" in bob and "is wrong at 0." in bob  # R_in wrong, reachable right
         elif a == "puma_dh":
-            assert "leave the reference first at frame 3: row 3" in bob
+            assert "Row 3 of your table (at your q3)" in bob
         elif a == "cartesian_ik":
             d = 1000 * course.stored_variant(a, "bob").params["d_tcp"]
             assert f"solution 1: the TCP is {d:.1f} mm from the target" in bob

@@ -200,8 +200,8 @@ def test_puma_dh_page_draws_the_scene_and_names_the_wrong_row(pages, chromium):
         said = visible_text(page, "figure.meshcat-scene")
         page_text = visible_text(page)
     assert drawn > DRAWN, f"bob's {a} scene looks blank ({drawn})"
-    assert f"first at frame {row}: row {row} of your table" in said, said
-    assert f"row {row} of your table" in page_text
+    assert f"Row {row} of your table (at your q{row})" in said, said
+    assert f"row {row} is wrong" in page_text  # the grader's own sentence, beside it
     with opened(chromium, pages.paths[a]["ann"]) as page:  # the honest page names no row
         said = visible_text(page, "figure.meshcat-scene")
         assert scene_drawn(page) > DRAWN
@@ -304,7 +304,7 @@ def test_scene_and_text_measures_see_a_blank_or_missing_scene(pages, chromium, t
     with opened(chromium, stripped) as page:
         assert page.locator("figure.meshcat-scene").count() == 0
         text = visible_text(page)
-    assert f"row {row} of your table" not in text
+    assert f"Row {row} of your table" not in text
     assert f"row {row} is wrong" in text  # the grader's sentence stays: only the drawing went
 
 

@@ -435,4 +435,4 @@ def test_feedback_draws_the_students_table_from_their_own_frame_0(rng):
     assert "gives exactly the reference frames 0..6" in page
     exam = {**honest, "dh": exam_variant("puma_dh").answers["dh"]}
     ((_, other),) = EXERCISE.module.feedback_drawings(v, exam)
-    assert "leave the reference first at frame" in other
+    assert re.search(r"Row \d of your table \(at your q\d\)", other)  # a wrong link drawn
