@@ -23,7 +23,8 @@ What each level shows of a part (the same words as :func:`autograder.policy.Poli
 ``none``     that the notebook was graded: no score, no part
 ``score``    the score, the points off for lateness, each part's title and points
 ``hints``    and each part's hint: what is wrong and why, nothing of the key (an empty
-             hint reads "wrong"); no drawing, no expected value, no hidden probe
+             hint reads "wrong." or "partly right."); no drawing, no expected value, no
+             hidden probe
 ``full``     and the grader's full sentence, and the drawings of the student's answer
 ===========  ==========================================================================
 """
@@ -138,19 +139,24 @@ def shows(level: str, what: str) -> bool:
 
 
 def hint_of(part: PartResult) -> str:
-    """What the ``hints`` level says of a part: "right" at full points, else its hint, or
-    "wrong" when the check gave none (a hint never holds the key: see ``Verdict.hint``).
+    """What the ``hints`` level says of a part: its hint, or when the check gave none (a hint
+    never holds the key: see ``Verdict.hint``) "right.", "partly right." or "wrong." by its
+    points.
 
     >>> hint_of(PartResult("t", 2.0, 2.0, "x = 1.5: right."))
     'right.'
     >>> hint_of(PartResult("t", 0.0, 2.0, "x = 1.5: wrong, expected 3 (off by 50 %)."))
     'wrong.'
+    >>> hint_of(PartResult("t", 0.5, 2.0, "row 3 is wrong."))
+    'partly right.'
     >>> hint_of(PartResult("t", 1.0, 2.0, "...", "a factor 2 is missing."))
     'a factor 2 is missing.'
     """
     if part.hint.strip():
         return part.hint.strip()
-    return "right." if part.points >= part.max_points else "wrong."
+    if part.points >= part.max_points:
+        return "right."
+    return "partly right." if part.points > 0 else "wrong."
 
 
 def said(part: PartResult, level: str) -> str:
