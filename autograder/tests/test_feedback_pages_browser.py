@@ -459,23 +459,49 @@ def axe_source() -> str:
     return axe_path().read_text(encoding="utf-8")
 
 
-def audit(chromium, path: Path, axe_source: str, plant: str | None = None) -> list[dict]:
-    """axe-core's critical and serious violations on ``path`` (``plant``: a script run just
-    before the audit), once its scenes (if any) are drawn."""
-    with opened(chromium, path) as page:
-        if page.locator("figure.meshcat-scene iframe").count():
-            scene_drawn(page)
-        if plant:
-            page.evaluate(plant)
-        page.add_script_tag(content=axe_source)
-        results = page.evaluate("() => axe.run(document, {resultTypes: ['violations']})")
+@contextlib.contextmanager
+def on_a_phone(chromium, path: Path) -> Iterator:
+    """``path`` open in a 390 px phone (mobile: without a viewport tag chromium lays the page
+    out 980 px wide and shrinks it), nothing asked of the network."""
+    context = chromium.new_context(viewport=PHONE, is_mobile=True, has_touch=True,
+                                   device_scale_factor=3)
+    try:
+        page = context.new_page()
+        page.route(re.compile(r"^https?://"), lambda route: route.abort())
+        page.goto(path.as_uri(), wait_until="load")
+        yield page
+    finally:
+        context.close()
+
+
+def phone_width(page) -> tuple[int, int]:
+    """(the page's width, the window's) in px."""
+    return (page.evaluate("document.documentElement.scrollWidth"),
+            page.evaluate("window.innerWidth"))
+
+
+def audit(page, axe_source: str, plant: str | None = None) -> list[dict]:
+    """axe-core's critical and serious violations on the open ``page`` (``plant``: a script
+    run just before the audit). A scene's standalone iframe is its own document, which axe
+    does not enter (nothing is injected there), so the audit need not wait for it."""
+    if plant:
+        page.evaluate(plant)
+    page.add_script_tag(content=axe_source)
+    results = page.evaluate("() => axe.run(document, {resultTypes: ['violations']})")
     return [v for v in results["violations"] if v["impact"] in FAILING]
 
 
 @pytest.mark.parametrize("level", LEVELS)
 @pytest.mark.parametrize("a", ASSIGNMENTS)
-def test_every_feedback_page_passes_axe(pages, chromium, axe_source, a, level):
-    bad = audit(chromium, page_of(pages, a, level), axe_source)
+def test_every_feedback_page_fits_a_390_px_phone_and_passes_axe(pages, chromium, axe_source,
+                                                                  a, level):
+    """On a phone: no sideways scrolling, and no critical or serious axe-core finding (one
+    page load for both)."""
+    with on_a_phone(chromium, page_of(pages, a, level)) as page:
+        width, inner = phone_width(page)
+        bad = audit(page, axe_source)
+    assert (width, inner) == (PHONE["width"], PHONE["width"]), \
+        f"{a} ({level}): {width} px wide in a {inner} px window"
     assert bad == [], [f"{v['impact']} {v['id']} x{len(v['nodes'])}: {v['help']} (first: "
                        f"{v['nodes'][0]['target']})" for v in bad]
 
@@ -494,31 +520,9 @@ PLANTED = """() => {
 
 
 def test_the_audit_catches_a_planted_violation(pages, chromium, axe_source):
-    bad = audit(chromium, page_of(pages, "transmission", "full"), axe_source, plant=PLANTED)
+    with on_a_phone(chromium, page_of(pages, "transmission", "full")) as page:
+        bad = audit(page, axe_source, plant=PLANTED)
     assert {"image-alt", "label"} <= {v["id"] for v in bad}, bad
-
-
-def phone_width(chromium, path: Path) -> tuple[int, int]:
-    """(the page's width, the window's) in a 390 px phone (mobile: without a viewport tag
-    chromium lays the page out 980 px wide and shrinks it)."""
-    context = chromium.new_context(viewport=PHONE, is_mobile=True, has_touch=True,
-                                   device_scale_factor=3)
-    try:
-        page = context.new_page()
-        page.route(re.compile(r"^https?://"), lambda route: route.abort())
-        page.goto(path.as_uri(), wait_until="load")
-        return (page.evaluate("document.documentElement.scrollWidth"),
-                page.evaluate("window.innerWidth"))
-    finally:
-        context.close()
-
-
-@pytest.mark.parametrize("level", LEVELS)
-@pytest.mark.parametrize("a", ASSIGNMENTS)
-def test_a_page_reads_on_a_390_px_phone_without_sideways_scrolling(pages, chromium, a, level):
-    width, inner = phone_width(chromium, page_of(pages, a, level))
-    assert (width, inner) == (PHONE["width"], PHONE["width"]), \
-        f"{a} ({level}): {width} px wide in a {inner} px window"
 
 
 def test_the_phone_measure_sees_no_viewport_tag_and_a_wide_block(pages, chromium, tmp_path):
@@ -527,8 +531,10 @@ def test_the_phone_measure_sees_no_viewport_tag_and_a_wide_block(pages, chromium
     wide = _variant_page(pages, tmp_path, "transmission", "wide",
                          lambda h: h.replace("</main>", '<div style="width:900px">x</div>'
                                              "</main>", 1))
-    assert phone_width(chromium, untagged)[1] > PHONE["width"]  # laid out at 980 px
-    assert phone_width(chromium, wide)[0] > PHONE["width"]
+    with on_a_phone(chromium, untagged) as page:
+        assert phone_width(page)[1] > PHONE["width"]  # laid out at 980 px
+    with on_a_phone(chromium, wide) as page:
+        assert phone_width(page)[0] > PHONE["width"]
 
 
 def test_the_header_names_the_parts_by_their_titles_and_hides_the_checks(pages, chromium):
