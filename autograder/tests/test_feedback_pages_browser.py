@@ -62,7 +62,7 @@ _PNG = re.compile(r'(<figure class="feedback-drawing"><img [^>]*?src="data:image
 def pages(tmp_path_factory) -> SimpleNamespace:
     """Every assignment released to ann and bob, submitted, graded (sandbox) and fed back by
     ``feedback`` twice: before the due date (none is set: the default policy's ``hints``,
-    kept in ``hints``) and after it (a due date just past: ``full``, in ``paths``)."""
+    kept in ``hints``) and after it (a due date just past: ``full``, kept in ``paths``)."""
     start = time.perf_counter()
     tmp = tmp_path_factory.mktemp("feedback-pages")
     course = Course(tmp / "course")
@@ -75,14 +75,9 @@ def pages(tmp_path_factory) -> SimpleNamespace:
         assert {r.status for r in graded} == {Status.GRADED}, [(r.message, r.cells)
                                                                 for r in graded]
         records[a] = {r.student: r for r in graded}
-        hints[a] = {}
-        for p in feedback.generate(course, a):  # before the due date
-            kept = tmp / "hints" / a / f"{p.parent.parent.name}.html"
-            kept.parent.mkdir(parents=True, exist_ok=True)
-            hints[a][p.parent.parent.name] = Path(shutil.copyfile(p, kept))
+        hints[a] = _kept(feedback.generate(course, a), tmp / "hints" / a)  # before the due date
         deadlines.set_due(course, a, deadlines.iso(datetime.now(UTC) - timedelta(seconds=1)))
-        written = feedback.generate(course, a)  # after it
-        paths[a] = {p.parent.parent.name: p for p in written}
+        paths[a] = _kept(feedback.generate(course, a), tmp / "full" / a)  # after it
         assert set(paths[a]) == set(hints[a]) == set(STUDENTS)
     sizes = {f"{a}/{s}": p.stat().st_size for a in ASSIGNMENTS for s, p in paths[a].items()}
     print(f"\nfeedback pages built in {time.perf_counter() - start:.1f} s; "
@@ -90,6 +85,14 @@ def pages(tmp_path_factory) -> SimpleNamespace:
     assert max(sizes.values()) < MAX_PAGE
     return SimpleNamespace(course=course, records=records, paths=paths, hints=hints,
                            sizes=sizes)
+
+
+def _kept(written: list[Path], folder: Path) -> dict[str, Path]:
+    """Copies of the pages ``feedback`` wrote (``<student>.html`` in ``folder``), by student:
+    the next ``feedback`` writes over its own."""
+    folder.mkdir(parents=True, exist_ok=True)
+    return {p.parent.parent.name: Path(shutil.copyfile(p, folder / f"{p.parent.parent.name}"
+                                                          ".html")) for p in written}
 
 
 def page_of(pages, a: str, level: str, student: str = "bob") -> Path:
@@ -562,3 +565,23 @@ def test_the_key_search_sees_a_planted_hidden_pose(pages, tmp_path):
         "</main>", f"<p>fails at ({', '.join(fmt(x) for x in pose)})</p></main>", 1), "hints")
     found = grader_text(planted.read_text(encoding="utf-8")) & secrets(pages, a)
     assert {fmt(x).lstrip("-") for x in pose} <= found, found
+
+
+def test_the_server_shows_the_hints_page_of_a_version_and_keeps_it(pages):
+    """The course server's page of bob's version at ``hints`` (its own call, with the level
+    given) is the page ``feedback`` wrote before the due date, kept for the next request;
+    its page at ``full`` is the after-due one."""
+    from autograder.server import views, workers
+
+    course, a = pages.course, "transmission"
+    version = course.store.current(a, "bob")
+    kept = workers.version_page(course, version, "hints")
+    path = course.root / kept
+    assert kept.endswith(f"{version.id}.hints.{course.store.result(version.id).job_id}.html")
+    assert path.read_text(encoding="utf-8") == page_of(pages, a, "hints").read_text("utf-8")
+    made = path.stat().st_mtime_ns
+    assert workers.version_page(course, version, "hints") == kept
+    assert path.stat().st_mtime_ns == made  # kept, not made again
+    assert views.submission(course, version, "hints").feedback_url is not None
+    full = course.root / workers.version_page(course, version, "full")
+    assert full.read_text(encoding="utf-8") == page_of(pages, a, "full").read_text("utf-8")
