@@ -186,9 +186,9 @@ def main(argv: list[str] | None = None) -> int:
             latency = idle_latency(server, course, "idle", data["idle"])
             print(f"one hand-in on an idle server: feedback served after {latency:.2f} s "
                   "(target 5 s, limit 10 s)", flush=True)
-            # The burst under the default policy (score before the due date): feedback pages
+            # The burst under the default policy (hints before the due date): feedback pages
             # are made when first opened, as a real term's would be.
-            set_policy(course, A, Policy("score", "full"))
+            set_policy(course, A, Policy("hints", "full"))
             out = burst(server, course, students, data, args.window)
             split = course.store.query(
                 "SELECT AVG(json_extract(result, '$.seconds')) AS run, "
