@@ -56,14 +56,15 @@ MARK = "autograder_page"
 #: take no width (nbgrader's 21ex prompt column left a phone 200 px of text), tables get rules;
 #: the code colours of pygments' default style that miss WCAG AA's 4.5:1 on the code's
 #: #f5f5f5 (axe's color-contrast: 4.40-4.51) are darkened.
+#: Sizes in px or em: bootstrap 3 sets the root font to 10 px, so a rem is 10 px here.
 STYLE = """<style id="autograder-feedback">
 html { -webkit-text-size-adjust: 100%; text-size-adjust: 100%; }
-body { margin: 0; padding: 0.5rem; font-size: 16px; line-height: 1.45; color: #1a1a1a; }
-#notebook-container, .container { width: auto; max-width: 62rem; padding: 0; margin: 0 auto;
+body { margin: 0; padding: 8px; font-size: 16px; line-height: 1.45; color: #1a1a1a; }
+#notebook-container, .container { width: auto; max-width: 62em; padding: 0; margin: 0 auto;
   box-shadow: none; }
 div.prompt, div.input_prompt, div.output_prompt { display: none; }
 div.inner_cell, div.output_subarea { max-width: 100%; min-width: 0; }
-div.cell { padding: 0.2rem 0; }
+div.cell { padding: 3px 0; }
 img, svg, iframe, figure { max-width: 100%; height: auto; }
 pre { white-space: pre; overflow-x: auto; max-width: 100%; }
 div.nbgrader_cell .panel-heading { height: auto; padding: 0.3em 0.6em; }
@@ -84,7 +85,7 @@ div.nbgrader_cell .panel-heading a { color: #fff; text-decoration: underline; }
 .output_stdout pre { white-space: pre-wrap; overflow-wrap: anywhere; }
 a.anchor-link { display: none; }
 @media (max-width: 600px) {
-  .rendered_html h1 { font-size: 1.6rem; } .rendered_html h2 { font-size: 1.35rem; } }
+  .rendered_html h1 { font-size: 26px; } .rendered_html h2 { font-size: 21px; } }
 </style>"""
 
 _REMOTE = re.compile(r"<script[^>]+src=\"https?://[^\"]*\"[^>]*>\s*</script>", re.S)
