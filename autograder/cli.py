@@ -173,6 +173,7 @@ def _grading_commands(sub) -> None:
 
     s = sub.add_parser("feedback", help="one HTML page per student")
     s.add_argument("assignment")
+    s.add_argument("--jobs", type=int, default=None)
     s.add_argument("--zip", type=Path, metavar="FILE",
                    help="also one archive: a folder per student, or with --lms the LMS's "
                         "bulk feedback upload")
@@ -432,7 +433,7 @@ def _feedback(course, args: argparse.Namespace) -> int:
     graded = course.autograded_dir()
     n = sum(1 for p in graded.glob(f"*/{args.assignment}/{args.assignment}.ipynb"))
     with _bar(n, f"feedback {args.assignment}") as bar:
-        pages = generate(course, args.assignment, progress=bar.update)
+        pages = generate(course, args.assignment, progress=bar.update, jobs=args.jobs)
     for path in pages:
         print(path)
     if args.zip:

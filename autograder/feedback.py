@@ -47,24 +47,68 @@ def _api(course: Course, level: str = ""):
 
 
 def generate(
-    course: Course, assignment: str, progress: Callable[[int], Any] | None = None
+    course: Course, assignment: str, progress: Callable[[int], Any] | None = None,
+    jobs: int | None = 1,
 ) -> list[Path]:
     """One HTML page per graded student: ``DIR/feedback/<student>/<A>/<A>.html``, each at
     that student's feedback level now (:func:`autograder.policy.level_for`: their own
-    extension counts)."""
+    extension counts); ``jobs`` pages at a time (None: one per core), in processes of their
+    own (a page is CPU work: nbconvert, and the drawings matplotlib makes).
+
+    Each page reads the gradebook under its shared lock: pages are made together, never while
+    a version is recorded (which holds it exclusively). A page that fails stops the run with
+    its :class:`CourseError`; pages already written stay."""
     registry.get(assignment)
     graded = course.autograded_dir()
     students = sorted(p.name for p in graded.iterdir()
                       if (p / assignment / f"{assignment}.ipynb").exists()) if graded.exists() \
         else []
-    api = _api(course)
-    written = []
-    for student in students:
-        with file_lock(course.lock_path("gradebook")):  # not while a version is recorded
-            written.append(page(course, assignment, student, api))
-        if progress:
-            progress(1)
-    return written
+    workers = min(max(1, jobs or os.cpu_count() or 1), len(students) or 1)
+    if workers == 1:
+        api = _api(course)
+        written = []
+        for student in students:
+            written.append(_locked_page(course, assignment, student, api))
+            if progress:
+                progress(1)
+        return written
+    return _in_processes(course, assignment, students, workers, progress)
+
+
+def _locked_page(course: Course, assignment: str, student: str, api: Any) -> Path:
+    with file_lock(course.lock_path("gradebook"), shared=True):  # not while one is recorded
+        return page(course, assignment, student, api)
+
+
+def _in_processes(course: Course, assignment: str, students: list[str], workers: int,
+                  progress: Callable[[int], Any] | None) -> list[Path]:
+    """The pages of ``students`` in ``workers`` forked processes, each with nbgrader's API of
+    its own (made once per process), in the students' order."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    context = multiprocessing.get_context("fork")  # the course and the registry as they are
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_start,
+                             initargs=(str(course.root),)) as pool:
+        futures = {pool.submit(_worker_page, assignment, s): s for s in students}
+        written = {}
+        for future in as_completed(futures):
+            written[futures[future]] = future.result()
+            if progress:
+                progress(1)
+    return [written[s] for s in students]
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _worker_start(root: str) -> None:
+    course = Course(Path(root))
+    _WORKER.update(course=course, api=_api(course))
+
+
+def _worker_page(assignment: str, student: str) -> Path:
+    return _locked_page(_WORKER["course"], assignment, student, _WORKER["api"])
 
 
 def page(course: Course, assignment: str, student: str, api: Any = None,

@@ -603,14 +603,16 @@ def _gave_up(error: str) -> str:
 
 
 @contextlib.contextmanager
-def file_lock(path: Path) -> Iterator[None]:
-    """An exclusive lock between processes and threads (``flock`` on ``path``), held for the
-    block: e.g. one gradebook recorder at a time."""
+def file_lock(path: Path, shared: bool = False) -> Iterator[None]:
+    """A lock between processes and threads (``flock`` on ``path``), held for the block:
+    exclusive (e.g. one gradebook recorder at a time), or ``shared`` with other shared holders
+    and never with an exclusive one (e.g. feedback pages that read the gradebook together,
+    never while a version is recorded)."""
     import fcntl
 
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "a") as fh:
-        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        fcntl.flock(fh.fileno(), fcntl.LOCK_SH if shared else fcntl.LOCK_EX)
         try:
             yield
         finally:

@@ -141,3 +141,28 @@ def test_identical_short_formulas_are_no_copy_and_40_tokens_are(tmp_path, rng):
     assert report(course, A) == [Pair(
         "di", "ed", "code", "the same 3 answer cells (answer_J_2, answer_ddtheta_2_max, "
         "answer_n_r) once whitespace and names are normalised, 40 tokens")]
+
+
+def test_shared_gradebook_locks_hold_together_and_keep_the_recorder_out(tmp_path):
+    """Feedback pages read the gradebook under a shared lock (several at once, in processes of
+    their own); recording a version holds it exclusively, so never while a page reads."""
+    import fcntl
+
+    from autograder.store import file_lock
+
+    path = tmp_path / "gradebook.lock"
+
+    def can(kind: int) -> bool:  # another open file: flock treats it as another holder
+        with open(path, "a") as other:
+            try:
+                fcntl.flock(other.fileno(), kind | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return False
+            fcntl.flock(other.fileno(), fcntl.LOCK_UN)
+            return True
+
+    with file_lock(path, shared=True):
+        assert can(fcntl.LOCK_SH) and not can(fcntl.LOCK_EX)
+    with file_lock(path):
+        assert not can(fcntl.LOCK_SH) and not can(fcntl.LOCK_EX)
+    assert can(fcntl.LOCK_EX)

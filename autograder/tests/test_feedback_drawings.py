@@ -355,8 +355,12 @@ def test_feedback_pages_hold_the_drawings(tmp_path):
         assert {r.status for r in records} == {Status.GRADED}, [
             (a, r.message, r.cells) for r in records]
         set_policy(course, a, Policy("full", "full"))  # drawings are shown at full only
-        pages = feedback.generate(course, a)
+        pages = feedback.generate(course, a, jobs=1)
         assert len(pages) == 2
+        serial = {page: page.read_bytes() for page in pages}
+        assert feedback.generate(course, a, jobs=2) == pages  # in two processes: the same
+        again = {page: page.read_bytes() for page in pages}
+        assert again == serial  # pages, byte for byte
         for page in pages:
             html = page.read_text()
             if a == "puma_dh":
