@@ -6,7 +6,7 @@ with the LMS's ids; one Canvas bulk-download zip, its members named
 ``<name>_<user id>_<attachment id>_<file>`` as canvas-lms's ``lib/content_zipper.rb`` names
 them (``<name>``: the sortable name through :func:`autograder.lms_zip.canvas_name`, whose
 docstring cites the Ruby it follows), collected with ``--submitted-at``; ``grade --jobs 2``;
-``feedback --zip`` (the pages, with the drawings of each student's answer, and the archive);
+``feedback --zip --jobs 2`` (the pages, with the drawings of each student's answer, and the archive);
 ``export --lms canvas``.
 
 ``python -m autograder.tests.bench_term [--students N] [--exercise NAME] [--jobs J]``
@@ -89,8 +89,8 @@ def term(students: int, exercise: str, jobs: int) -> dict[str, float]:
         step("collect (one LMS zip)", "collect", exercise, "--submitted-at",
              iso(released + timedelta(days=1)), archive)
         step(f"grade --jobs {jobs}", "grade", exercise, "--jobs", jobs)
-        step("feedback with drawings (--zip)", "feedback", exercise, "--zip",
-             root / "feedback.zip")
+        step(f"feedback with drawings (--zip, --jobs {jobs})", "feedback", exercise, "--zip",
+             root / "feedback.zip", "--jobs", jobs)
         step("export --lms canvas", "export", "--lms", "canvas", "--csv", root / "grades.csv")
         graded = sum(1 for line in (root / "grades.csv").read_text().splitlines()[2:] if line)
         if graded != students:
