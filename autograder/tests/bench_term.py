@@ -6,7 +6,8 @@ with the LMS's ids; one Canvas bulk-download zip, its members named
 ``<name>_<user id>_<attachment id>_<file>`` as canvas-lms's ``lib/content_zipper.rb`` names
 them (``<name>``: the sortable name through :func:`autograder.lms_zip.canvas_name`, whose
 docstring cites the Ruby it follows), collected with ``--submitted-at``; ``grade --jobs 2``;
-``feedback --zip --jobs 2`` (the pages, with the drawings of each student's answer, and the archive);
+``feedback --zip --jobs 2`` (the pages, with the drawings of each student's answer, and the
+archive);
 ``export --lms canvas``.
 
 ``python -m autograder.tests.bench_term [--students N] [--exercise NAME] [--jobs J]``

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from autograder.protocol import Variant, figure_html
+from autograder.protocol import Variant, figure_html, is_vectors
 from solutions import cartesian_ik as ck
 from solutions import dh, scene
 from solutions.figures import cartesian_ik as fig
@@ -53,9 +53,7 @@ def _usable(sols: Any) -> list[list[float]]:
         return []
     out = []
     for s in sols:
-        if isinstance(s, list) and len(s) == 6 and all(
-                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-                for v in s):
+        if is_vectors([s], 6):
             out.append([float(v) for v in s])
     return out
 

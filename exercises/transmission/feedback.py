@@ -13,10 +13,9 @@ chapter's acceleration-against-ratio curves, with the optimum (see ``feedback_dr
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-from autograder.protocol import Variant, figure_html, fmt
+from autograder.protocol import Variant, figure_html, fmt, is_real
 from solutions import transmission as tr
 from solutions.figures.transmission import link_acceleration_figure
 
@@ -26,9 +25,7 @@ CELL = "test_ddtheta_2_max"
 
 def _positive(exported: dict[str, Any], name: str) -> float | None:
     v = exported.get(name)
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        return None
-    return float(v) if math.isfinite(v) and v > 0 else None
+    return float(v) if is_real(v) and v > 0 else None
 
 
 def _sentence(p: dict, a: dict, n_r: float | None, J_2: float | None, acc: float | None) -> str:
@@ -51,8 +48,7 @@ def drawings(variant: Variant, exported: dict[str, Any]) -> list[tuple[str, str]
     p, a = variant.params, variant.answers
     n_r, J_2 = _positive(exported, "n_r"), _positive(exported, "J_2")
     acc = exported.get("ddtheta_2_max")
-    acc = float(acc) if isinstance(acc, int | float) and not isinstance(acc, bool) \
-        and math.isfinite(acc) else None
+    acc = float(acc) if is_real(acc) else None
     loads = {"link 2": a["J_2"]}
     if J_2 and abs(J_2 - a["J_2"]) > 1e-9 * a["J_2"]:
         loads["your answer"] = J_2

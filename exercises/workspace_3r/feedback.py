@@ -11,14 +11,13 @@ drawn: this module never sees them). See ``feedback_drawings`` in :mod:`autograd
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Annulus, Circle
 
-from autograder.protocol import BOOLEAN_HELPER, Variant, figure_html, fmt
+from autograder.protocol import BOOLEAN_HELPER, Variant, figure_html, fmt, is_real
 from solutions import workspace
 
 #: The grid is GRID_N x GRID_N points over the square of side 2 * GRID_HALF * R_out.
@@ -62,9 +61,7 @@ def grid_export(lengths: list[float]) -> str:
 
 def _number(exported: dict[str, Any], name: str) -> float | None:
     v = exported.get(name)
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        return None
-    return float(v)
+    return float(v) if is_real(v) else None
 
 
 def _region(ax, R_in: float, R_out: float) -> None:
