@@ -79,7 +79,8 @@ div.nbgrader_cell .panel-heading a { color: #fff; text-decoration: underline; }
 .rendered_html table, .feedback-drawing table { display: block; max-width: 100%;
   overflow-x: auto; border-collapse: collapse; margin: 0.6em 0; }
 .rendered_html th, .rendered_html td, .feedback-drawing th, .feedback-drawing td {
-  border: 1px solid #999; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
+  border: 1px solid #999; padding: 0.25em 0.6em; text-align: left; vertical-align: top;
+  overflow-wrap: anywhere; }
 .rendered_html th, .feedback-drawing th { background: #eef1f5; }
 .rendered_html tr:nth-child(even) td { background: #fafafa; }
 .output_stdout pre { white-space: pre-wrap; overflow-wrap: anywhere; }
@@ -110,7 +111,8 @@ def exporter_config(extra: dict[str, Any] | None = None) -> dict[str, Any]:
 def polished(html: str) -> str:
     """The page without remote scripts, with :data:`STYLE` before ``</head>`` (once: the
     template already puts it there; a page rendered otherwise gets it here), each code block
-    that may scroll reachable from the keyboard (axe's scrollable-region-focusable).
+    that may scroll, and each table (a block that scrolls when wider than a phone: a hint
+    with a long formula), reachable from the keyboard (axe's scrollable-region-focusable).
 
     >>> polished('<head><script src="https://cdn.x/y.js"></script></head>').count("<style")
     1
@@ -118,10 +120,13 @@ def polished(html: str) -> str:
     False
     >>> polished('<div class="highlight hl-python"><pre>x</pre></div><pre><code>y')
     '<div class="highlight hl-python"><pre tabindex="0">x</pre></div><pre tabindex="0"><code>y'
+    >>> polished("<table><tr><td>x</td></tr></table>")[:20]
+    '<table tabindex="0">'
     """
     html = _REMOTE.sub("", html)
     html = _CODE.sub(lambda m: (m[1] or "") + '<pre tabindex="0">'
                      + ("" if m[1] else "<code>"), html)
+    html = html.replace("<table>", '<table tabindex="0">')
     if 'id="autograder-feedback"' not in html:
         html = html.replace("</head>", STYLE + "\n</head>", 1)
     return html

@@ -381,17 +381,33 @@ def grader_text(html: str) -> set[str]:
     return set(_NUMBER.findall(" ".join([soup.get_text(" "), *attrs])))
 
 
+def probes(plan) -> list[str]:
+    """The exports evaluated on hidden inputs: their snippets hold a number of the private
+    plan. The others are the student's own answers (``J_2 = 0.0053945: wrong.`` repeats what
+    they computed, which a hint may), read by a helper with no hidden number in it.
+
+    >>> from autograder.protocol import Plan
+    >>> probes(Plan({"J_2": "__number(J_2, 'J_2')", "ik": "ik([0.412311, 1.5])"},
+    ...             {"poses": [[0.412311, 1.5]]}))
+    ['ik']
+    """
+    secret = _numbers(plan.private)
+    return [name for name, snippet in plan.exports.items()
+            if any(math.isclose(x, y, rel_tol=1e-9) for x in _numbers(snippet) for y in secret
+                   if not (float(y).is_integer() and abs(y) < 100))]
+
+
 def secrets(pages, a: str, student: str = "bob") -> set[str]:
     """The key of ``student``'s variant (every number of its answers) and the hidden probes of
     their grading (the private plan and the export snippets, drawn again from the stored
-    probe seed, and what the kernel exported at them), in the forms a page prints, but for
-    the numbers of the notebook they were given."""
+    probe seed, and what the kernel exported at them: :func:`probes`), in the forms a page
+    prints, but for the numbers of the notebook they were given."""
     variant = pages.course.stored_variant(a, student)
     result: Result = pages.records[a][student]
     plan = checks.plan(variant, np.random.default_rng(int(result.probe_seed, 16)))
     answers = key_forms(_numbers(variant.answers))
     hidden = key_forms(_numbers(plan.private) + _numbers(list(plan.exports.values()))
-                       + _numbers(result.exported))
+                       + _numbers([result.exported.get(n) for n in probes(plan)]))
     assert answers, f"{a}: no key value to look for"
     # What the student was given (their notebook's text and parameters) is no secret.
     given = set(_NUMBER.findall(pages.course.release_path(a, student).read_text("utf-8")))

@@ -184,10 +184,7 @@ def scene_html(
         raise ValueError(f"height must be a positive number of pixels, got {height!r}")
     commands = _payload(vis)
     digest = hashlib.sha1("".join(commands).encode("ascii")).hexdigest()[:10]
-    # A standalone scene is a document of its own (one scene): its id needs no counter, so the
-    # same scene gives the same bytes whatever this process drew before (a feedback page made
-    # in a worker process is the page made serially). Inline scenes share the page: counted.
-    scene_id = f"meshcat-{digest}-{'s' if standalone else next(_counter)}"
+    scene_id = f"meshcat-{digest}-{'s' if standalone else next(_counter)}"  # s: one per doc
     register = (
         "<script>(window.meshcatScenes=window.meshcatScenes||[]).push("
         + json.dumps({"id": scene_id, "commands": commands}, separators=(",", ":"))
