@@ -347,15 +347,11 @@ def test_a_practice_set_handed_in_is_graded_on_the_students_numbers_and_said_so(
     assert "practice set" not in results["cy"].message
 
 
-#: One declared slip per exercise that shows on any variant (its index in SLIPS and MISTAKES).
-SHOWN_SLIP = {"transmission": 0, "workspace_3r": 2, "puma_dh": 3, "cartesian_ik": 0}
-
-
-def _slip_answers(name: str, variant: Variant) -> tuple[dict[str, str], str]:
-    """The answers of the exercise's SHOWN_SLIP sample for ``variant``, and its part."""
+def _slip_answers(name: str, k: int, variant: Variant) -> tuple[dict[str, str], str]:
+    """The answers of the exercise's slip sample ``k`` for ``variant``, and its part."""
     from .fixtures.samples import _SAMPLES
 
-    slip = _SAMPLES[name].SLIPS[SHOWN_SLIP[name]]
+    slip = _SAMPLES[name].SLIPS[k]
     if name == "transmission":
         return {**honest(name, variant), slip[0]: slip[1]}, slip[2]
     if name == "workspace_3r":
@@ -364,32 +360,58 @@ def _slip_answers(name: str, variant: Variant) -> tuple[dict[str, str], str]:
     return (make(variant) if callable(make) else make), part
 
 
-@pytest.mark.parametrize("name", sorted(SHOWN_SLIP))
-def test_a_site_sets_self_check_prints_a_slips_sentence(name, capsys):
-    """The committed set 1, its self-check cell run in this process (its packed checks, not
-    the repository's), says the slip's sentence for the slip's sample and none for an honest
-    answer. In-process and kernel-free: the executed-notebook tests above are slow."""
+def _self_check_says(name: str, set_number: int, answers: dict[str, str], part: str,
+                     capsys) -> str:
+    """What the committed practice set's own self-check cell (its packed checks, not the
+    repository's), run in this process, prints for ``answers`` on ``part``."""
     import sys
 
-    nb = notebooks.read(REPO / "book" / "practice" / f"{name}-practice-1.ipynb")
+    nb = notebooks.read(REPO / "book" / "practice" / f"{name}-practice-{set_number}.ipynb")
     cell = notebooks.find_cell(nb, registry.PARAMS_CELL)
     setup = next(c for c in nb.cells if c.get("id") == "practice-self-check")
-    variant = practice_variant(name, 1)
     scope: dict = {}
     try:
         exec(setup.source, scope)  # noqa: S102 - our own committed notebook
-        sentence = registry.get(name).checks_module.MISTAKES[SHOWN_SLIP[name]].why
-        slipped, part = _slip_answers(name, variant)
-        for answers, said in ((slipped, True), (honest(name, variant), False)):
-            namespace: dict = {"__name__": "__main__"}
-            exec(cell.source, namespace)  # noqa: S102
-            for source in answers.values():
-                exec(source, namespace)  # noqa: S102
-            capsys.readouterr()
-            scope["self_check"](part, namespace=namespace)
-            out = capsys.readouterr().out
-            assert (sentence in out) is said, out
-    finally:  # the set's finder and modules leave with the test
+        namespace: dict = {"__name__": "__main__"}
+        exec(cell.source, namespace)  # noqa: S102
+        for source in answers.values():
+            exec(source, namespace)  # noqa: S102
+        capsys.readouterr()
+        scope["self_check"](part, namespace=namespace)
+        return capsys.readouterr().out
+    finally:  # the set's finder and modules leave with the call
         sys.meta_path[:] = [f for f in sys.meta_path if type(f).__name__ != "_Packed"]
         for module in [m for m in sys.modules if m.split(".")[0] == PACKAGE]:
             del sys.modules[module]
+
+
+_SLIP_CASES = [(name, k) for name in registry.names()
+               for k in range(len(registry.get(name).checks_module.MISTAKES))]
+
+
+@pytest.mark.parametrize("name, k", _SLIP_CASES)
+def test_a_site_sets_self_check_prints_each_slips_sentence(name, k, capsys):
+    """Every declared slip: its sample, on each committed practice set, gets the slip's
+    sentence from the set's own self-check, unless on that set's numbers the slip gives the
+    right answer or an earlier-declared slip's value (then that one is named); an honest
+    answer on a set that shows it gets none of the sentences.
+    In-process and kernel-free: the executed-notebook tests above are slow."""
+    mistakes = registry.get(name).checks_module.MISTAKES
+    sentence = mistakes[k].why
+    said = {}
+    for set_number in (1, 2, 3):
+        slipped, part = _slip_answers(name, k, practice_variant(name, set_number))
+        said[set_number] = _self_check_says(name, set_number, slipped, part, capsys)
+    shown = [n for n, out in said.items() if sentence in out]
+    # where it is not shown, the slip's value is that set's right answer, or an earlier slip's
+    # (declared first, so named first: l1 - l2 - l3 when l1 is the longest link)
+    for n, out in said.items():
+        if n not in shown:
+            got, full = re.search(r"([\d.]+) of ([\d.]+) points?\b", out).groups()
+            assert got == full or any(m.why in out for m in mistakes[:k]), (n, out)
+    if not shown:  # every set explained above: its numbers cannot show this slip
+        return  # (l1 is the longest link of all three workspace sets; see the exercise tests)
+    set_number = shown[0]
+    variant = practice_variant(name, set_number)
+    honest_said = _self_check_says(name, set_number, honest(name, variant), part, capsys)
+    assert not any(m.why in honest_said for m in mistakes), honest_said
