@@ -408,7 +408,10 @@ def secrets(pages, a: str, student: str = "bob") -> set[str]:
     answers = key_forms(_numbers(variant.answers))
     hidden = key_forms(_numbers(plan.private) + _numbers(list(plan.exports.values()))
                        + _numbers([result.exported.get(n) for n in probes(plan)]))
-    assert answers, f"{a}: no key value to look for"
+    # a key of whole numbers under 100 prints like points (workspace_3r: an arm 2 m long
+    # with no hole, R_in 0: TEST_SEED=3114286882 drew one); else there must be one to look for
+    assert answers or all(float(x).is_integer() and abs(x) < 100
+                          for x in _numbers(variant.answers)), f"{a}: no key value to look for"
     # What the student was given (their notebook's text and parameters) is no secret.
     given = set(_NUMBER.findall(pages.course.release_path(a, student).read_text("utf-8")))
     return (answers | hidden) - given
