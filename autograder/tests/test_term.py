@@ -606,9 +606,10 @@ def test_the_feedback_zip_has_a_folder_per_student_and_opens_offline(term, capsy
 @pytest.mark.sandbox
 @pytest.mark.slow
 def test_a_cell_past_its_time_keeps_what_it_computed(tmp_path, capsys):
-    """The last answer cell assigns its answer, then prints two million lines: the cell is
+    """The last answer cell assigns its answer, then prints lines without end: the cell is
     interrupted at 10 s and its answer counts (before issue 10 the kernel was killed and the
-    replay lost it: 4 of 6)."""
+    replay lost it: 4 of 6). Without end, not two million lines: a fast machine printed those
+    within the 10 s and graded the cell."""
     import json
 
     from autograder import notebooks
@@ -619,7 +620,7 @@ def test_a_cell_past_its_time_keeps_what_it_computed(tmp_path, capsys):
     course = Course(tmp_path / "c")
     course.release("transmission", ["s1"])
     answers = dict(ANSWERS["transmission"])
-    answers["answer_ddtheta_2_max"] += "\nfor i in range(2_000_000):\n    print(i)"
+    answers["answer_ddtheta_2_max"] += "\nimport itertools\nfor i in itertools.count():\n    print(i)"
     nb = tmp_path / "flood.ipynb"
     notebooks.write(fill(course.student_template("transmission", "s1"), answers), nb)
     assert _cli(capsys, "--course", course.root, "collect", "transmission", "--student", "s1",
