@@ -620,7 +620,8 @@ def test_a_cell_past_its_time_keeps_what_it_computed(tmp_path, capsys):
     course = Course(tmp_path / "c")
     course.release("transmission", ["s1"])
     answers = dict(ANSWERS["transmission"])
-    answers["answer_ddtheta_2_max"] += "\nimport itertools\nfor i in itertools.count():\n    print(i)"
+    answers["answer_ddtheta_2_max"] += ("\nimport itertools\n"
+                                        "for i in itertools.count():\n    print(i)")
     nb = tmp_path / "flood.ipynb"
     notebooks.write(fill(course.student_template("transmission", "s1"), answers), nb)
     assert _cli(capsys, "--course", course.root, "collect", "transmission", "--student", "s1",
