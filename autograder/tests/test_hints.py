@@ -1,6 +1,6 @@
 """Every exercise's samples graded in-process on several variants: every part short of full
 points has a hint, a full part none, and no hint holds a number of the key or of the private
-plan (fmt()'s 5 digits, 3 or 4 significant digits: see conftest.numbers_leaked)."""
+plan (fmt()'s 5 digits, 3 or 4 significant digits: see fixtures.in_process.numbers_leaked)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ from autograder import registry
 from autograder.protocol import Variant
 from autograder.tests.fixtures.samples import _SAMPLES, carried, honest, honest_numpy, wrong
 from autograder.variants import exam_variant, make_variant
+
+from .fixtures.in_process import grade, numbers_leaked
 
 
 def _answer_sets(name: str, v: Variant) -> list[tuple[str, dict[str, str], Variant]]:
@@ -43,3 +45,15 @@ def test_no_hint_holds_a_key_or_probe_value(name, graded, leaked):
             for part in result.parts.values():
                 short = part.points < part.max_points
                 assert bool(part.hint) is short, (label, part)
+
+
+# The fixtures of exercises/conftest.py, for this test of all exercises (it names them all: it
+# lives with the engine's tests, not in a folder of exercises/, where every folder is one).
+@pytest.fixture
+def graded(rng):
+    return lambda name, answers, variant=None: grade(name, answers, rng, variant)
+
+
+@pytest.fixture
+def leaked():
+    return numbers_leaked
