@@ -260,12 +260,14 @@ def _cap(text: str, limit: int) -> str:
 def record_in_gradebook(course: Course, assignment: str, job: Job) -> None:
     """nbgrader autograde of the rebuilt notebook with :class:`RecordChecks` (no kernel); its
     ``timestamp.txt`` is the graded version's submission time."""
+    from .nbgrader_ext import autograde
+
     folder = course.rebuilt_dir(assignment, job.student)
     notebooks.write(job.rebuilt, folder / f"{assignment}.ipynb")
     write_bytes(folder / "timestamp.txt", job.version.submitted.strftime(STAMP_FORMAT).encode())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # SQLAlchemy 2.1 SAWarnings from nbgrader: harmless
-        outcome = _api(course).autograde(assignment, job.student, force=True, create=True)
+        outcome = autograde(_api(course), assignment, job.student)
     if not outcome["success"]:
         raise CourseError(f"nbgrader autograde {assignment} {job.student} failed:\n"
                           f"{(outcome.get('error') or outcome.get('log') or '')[-2000:]}")
@@ -277,14 +279,17 @@ _APIS: dict[str, Any] = {}
 def _api(course: Course):
     """nbgrader's API configured for recording (built once per course directory).
 
-    Sanitizing keeps nbgrader's ClearOutput, DeduplicateIds and CheckCellMetadata; its
-    OverwriteKernelspec and OverwriteCells are left out because the rebuilt notebook *is* the
-    release template (plus answer sources): restoring it again from the gradebook would cost
-    two more gradebook opens per submission and change nothing.
+    Sanitizing keeps nbgrader's ClearOutput and DeduplicateIds; its OverwriteKernelspec,
+    OverwriteCells and CheckCellMetadata are left out because the rebuilt notebook *is* the
+    release template (plus answer sources; no cell metadata, kernelspec or test cell of the
+    submission reaches it): restoring it again from the gradebook would cost two more
+    gradebook opens per submission, and validating the template's metadata against nbgrader's
+    schema once per submission (jsonschema, about 14 % of a recording) would find what
+    ``generate_assignment`` already checked when the template was made. The converter is
+    :class:`autograder.nbgrader_ext.BatchAutograde`.
     """
     from nbconvert.preprocessors import ClearMetadataPreprocessor
     from nbgrader.preprocessors import (
-        CheckCellMetadata,
         ClearOutput,
         DeduplicateIds,
         IgnorePattern,
@@ -299,7 +304,7 @@ def _api(course: Course):
             CourseDirectory={"submitted_directory": "autograder/rebuilt"},
             RecordChecks={"course_root": str(course.root)},
             Autograde={
-                "sanitize_preprocessors": [ClearOutput, DeduplicateIds, CheckCellMetadata],
+                "sanitize_preprocessors": [ClearOutput, DeduplicateIds],
                 "autograde_preprocessors": [
                     RecordChecks, IgnorePattern, ClearMetadataPreprocessor, LimitOutput,
                     BatchSaveAutoGrades, BatchAssignLatePenalties],

@@ -16,12 +16,14 @@ stored result and variant, as ``display_data`` outputs of the cells it names; a 
 fails is replaced by a plain-text note, never a failed page. Drawings are made when feedback
 is, never while grading.
 
-Recording a batch: nbgrader's ``SaveAutoGrades`` and ``AssignLatePenalties`` open a new
-``Gradebook`` (a new SQLAlchemy engine, so every statement is compiled again) per notebook.
-:class:`BatchSaveAutoGrades` and :class:`BatchAssignLatePenalties` do the same work on one
-``Gradebook`` held open by :func:`batch_gradebook` for a whole ``grade`` batch (same thread,
-one submission at a time; the session is closed after each notebook, the engine and its
-statement cache stay). Outside a batch they behave exactly like nbgrader's own.
+Recording a batch: nbgrader's ``Autograde.init_assignment`` opens a new ``Gradebook`` five
+times per submission, and its ``SaveAutoGrades`` and ``AssignLatePenalties`` once each (a new
+SQLAlchemy engine each time: the schema checked and every statement compiled again; together
+about half of a recording's time). :class:`BatchAutograde`, :class:`BatchSaveAutoGrades` and
+:class:`BatchAssignLatePenalties` do the same work on one ``Gradebook`` held open by
+:func:`batch_gradebook` for a whole ``grade`` batch (same thread, one submission at a time;
+the session is closed after each step, the engine and its statement cache stay). Outside a
+batch they behave exactly like nbgrader's own.
 
 Late work: :class:`BatchAssignLatePenalties` first copies the course's due date and the
 student's extension (``DIR/deadlines.json``) into the gradebook, then nbgrader's own logic
@@ -35,12 +37,16 @@ from __future__ import annotations
 
 import contextlib
 import json
+import shutil
 import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 from nbformat import NotebookNode
-from nbgrader.api import Gradebook
+from nbgrader import utils as nbgrader_utils
+from nbgrader.api import Gradebook, MissingEntry
+from nbgrader.converters import Autograde
+from nbgrader.converters.base import BaseConverter, NbGraderException
 from nbgrader.plugins import BasePlugin, LateSubmissionPlugin
 from nbgrader.preprocessors import AssignLatePenalties, NbGraderPreprocessor, SaveAutoGrades
 from traitlets import Type, Unicode
@@ -223,6 +229,106 @@ def _ids(pp: NbGraderPreprocessor, resources: dict) -> None:
     info = resources["nbgrader"]
     pp.notebook_id, pp.assignment_id = info["notebook"], info["assignment"]
     pp.student_id, pp.db_url = info["student"], info["db_url"]
+
+
+class BatchAutograde(Autograde):
+    """nbgrader's ``Autograde`` converter; inside a batch, the steps of its
+    ``init_assignment`` run on the batch's shared Gradebook instead of five new ones.
+
+    The steps are nbgrader 0.9.6's own (``nbgrader/converters/autograde.py``), in its order:
+    the student created or required, the assignment required, the submission created with
+    ``timestamp.txt``'s time, the master's other files copied, notebooks unknown to the
+    gradebook skipped, missing notebooks given zero. ``test_nbgrader_ext.py`` records the same
+    submissions both ways and compares the gradebooks row by row.
+    """
+
+    def init_assignment(self, assignment_id: str, student_id: str) -> None:
+        gb = _shared(self.coursedir.db_url)
+        if gb is None:
+            return super().init_assignment(assignment_id, student_id)
+        BaseConverter.init_assignment(self, assignment_id, student_id)
+        try:
+            self._init_on(gb, assignment_id, student_id)
+        except Exception:
+            gb.db.rollback()
+            raise
+        finally:
+            gb.db.close()  # as after each of nbgrader's own ``with Gradebook(...)`` blocks
+        return None
+
+    def _fail(self, msg: str) -> None:
+        self.log.error(msg)
+        raise NbGraderException(msg)
+
+    def _init_on(self, gb: Gradebook, assignment_id: str, student_id: str) -> None:
+        if self.create_student:
+            gb.update_or_create_student(student_id)
+        else:
+            try:
+                gb.find_student(student_id)
+            except MissingEntry:
+                self._fail(f"No student with ID '{student_id}' exists in the database")
+        try:
+            gb.find_assignment(assignment_id)
+        except MissingEntry:
+            self._fail(f"No assignment with ID '{assignment_id}' exists in the database")
+        src_path = self._format_source(assignment_id, student_id)
+        timestamp = self.coursedir.get_existing_timestamp(src_path)
+        if timestamp:
+            gb.update_or_create_submission(assignment_id, student_id, timestamp=timestamp)
+        else:
+            gb.update_or_create_submission(assignment_id, student_id)
+        self._copy_master_files(assignment_id, student_id)
+        known = []
+        for notebook in self.notebooks:
+            try:
+                gb.find_notebook(Path(notebook).stem, assignment_id)
+            except MissingEntry:
+                self.log.warning("Skipping unknown notebook: %s", notebook)
+            else:
+                known.append(notebook)
+        self.notebooks = known
+        if not known:
+            self._fail("No notebooks found, did you forget to run 'nbgrader "
+                       "generate_assignment'?")
+        submitted = Path(self.coursedir.format_path(self.coursedir.submitted_directory,
+                                                    student_id, assignment_id))
+        for notebook in gb.find_assignment(assignment_id).notebooks:
+            if not (submitted / f"{notebook.name}.ipynb").exists():
+                self.log.warning("No submitted file: %s", submitted / f"{notebook.name}.ipynb")
+                submission = gb.find_submission_notebook(notebook.name, assignment_id,
+                                                         student_id)
+                for grade in submission.grades:
+                    grade.auto_score = 0
+                    grade.needs_manual_grade = False
+                gb.db.commit()
+
+    def _copy_master_files(self, assignment_id: str, student_id: str) -> None:
+        """The master's files other than notebooks over the submission's (nbgrader's step)."""
+        dest_path = Path(self._format_dest(assignment_id, student_id))
+        source_path = Path(self.coursedir.format_path(self.coursedir.source_directory, ".",
+                                                      assignment_id))
+        found = set(nbgrader_utils.find_all_files(str(source_path),
+                                                  self.coursedir.ignore + ["*.ipynb"]))
+        excluded = {str(source_path / x) for x in self.exclude_overwriting.get(assignment_id,
+                                                                               [])}
+        for filename in sorted(found - excluded):
+            dest = dest_path / Path(filename).relative_to(source_path)
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            dest.unlink(missing_ok=True)
+            shutil.copy(filename, dest)
+
+
+def autograde(api, assignment_id: str, student_id: str) -> dict:
+    """nbgrader's ``NbGraderAPI.autograde(assignment_id, student_id, force=True,
+    create=True)``, with :class:`BatchAutograde` as its converter: ``{"success": bool,
+    "error": str, "log": str}`` as nbgrader's API returns it."""
+    with nbgrader_utils.temp_attrs(api.coursedir, assignment_id=assignment_id,
+                                   student_id=student_id):
+        app = BatchAutograde(coursedir=api.coursedir, parent=api)
+        app.force = True
+        app.create_student = True
+        return nbgrader_utils.capture_log(app)
 
 
 class BatchSaveAutoGrades(SaveAutoGrades):
