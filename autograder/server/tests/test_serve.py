@@ -26,6 +26,7 @@ from nbgrader.api import MissingEntry
 from autograder import notebooks, registry, roster
 from autograder.course import Course
 from autograder.deadlines import iso, parse_time
+from autograder.store import file_lock
 from autograder.tests.fixtures.samples import fill, honest
 
 from .live import (
@@ -506,12 +507,18 @@ def test_two_collects_at_once_and_a_grade_during_a_collect(tmp_path):
 
     grade = cli_popen(course.root, "grade", ASSIGNMENT, "--student", *graded, "--jobs", "2",
                       log=tmp_path / "grade.log")
+    recorded = "SELECT COUNT(*) AS n FROM results WHERE recorded"
     try:
-        wait_until("grade has leased its versions", lambda: grade.poll() is not None
-                   or job_states(store).get("running", 0) > 0, START_SECONDS, interval=0.05)
-        assert grade.poll() is None, (tmp_path / "grade.log").read_text()[-3000:]
-        cli(course.root, "collect", ASSIGNMENT, "--submitted-at", iso(t_c), str(zip_c))
-        assert grade.poll() is None, "grade was over before the third collect had stored"
+        wait_until("grade has recorded two versions", lambda: grade.poll() is not None
+                   or store.query(recorded)[0]["n"] >= 2, START_SECONDS, interval=0.05)
+        # The third collect stores while grade is in the middle of its batch: holding the
+        # recorders' lock keeps grade from recording (so from ending) until it has stored,
+        # however fast the grading and however slow the collect's start on a busy machine.
+        with file_lock(course.lock_path("gradebook")):
+            assert grade.poll() is None, (tmp_path / "grade.log").read_text()[-3000:]
+            assert store.query(recorded)[0]["n"] < len(graded)
+            cli(course.root, "collect", ASSIGNMENT, "--submitted-at", iso(t_c), str(zip_c))
+            assert grade.poll() is None, "grade was over before the third collect had stored"
         assert grade.wait(timeout=len(graded) * GRADE_SECONDS / 2) == 0, (
             tmp_path / "grade.log").read_text()[-3000:]
     finally:
