@@ -10,6 +10,7 @@ import pytest
 from autograder import grading, handin, notebooks
 from autograder.course import Course
 
+from .fixtures.engine import planar  # noqa: F401 - the engine's tests on planar_2r
 from .fixtures.samples import fill, honest, wrong
 from .machine import TEST_SEED  # the session's seed (shown on failure)
 

@@ -1,4 +1,8 @@
-"""The course through its command line: release, collect, grade, feedback, export."""
+"""The course through its command line: release, collect, grade, feedback, export.
+
+On the planar_2r fixture (``fixtures/engine.py``): what is tested is the engine. One test
+names workspace_3r, with its reason beside it.
+"""
 
 from __future__ import annotations
 
@@ -10,13 +14,31 @@ import zipfile
 
 import pytest
 
-from autograder import cli, handin, notebooks
+from autograder import cli, grading, handin, notebooks
 from autograder.course import Course
 from autograder.protocol import Variant
 from autograder.registry import get
 
-from .conftest import ASSIGNMENTS, unsigned
-from .fixtures.samples import ANSWERS, WRONG_LOSS
+from .conftest import submit, unsigned
+from .fixtures.engine import (
+    FULL,
+    HONEST,
+    NAME,
+    WRONG,
+    WRONG_LOSS,
+    WRONG_PART,
+    copy_fixture,
+    exercises_folder,
+    marked,
+    selected,
+)
+
+A = NAME
+#: A second assignment for the notebook of another one: planar_2r copied, its answer cells
+#: and a test cell renamed (an assignment's cells are told from another's by their grade ids).
+OTHER = "arm_2r"
+OTHER_IDS = {"answer_ik": "answer_reach", "answer_solutions": "answer_both",
+             "test_solutions": "test_both"}
 
 
 def _cli(capsys, *args) -> tuple[int, str, str]:
@@ -58,106 +80,162 @@ def _withdraw(course: Course, assignment: str, student: str) -> None:
         (course.root / v.file).unlink()
 
 
-def test_cli_basics(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def _planar_graded(tmp_path_factory):
+    """honest: all right; wrong: one wrong part; untouched: the release as it came; broken:
+    invalid JSON; other: a notebook of another assignment; late and absent: never submitted.
+    Graded in the sandbox, once for the module."""
+    root = tmp_path_factory.mktemp("graded")
+    folder = exercises_folder(root)
+    copy_fixture(folder, OTHER, OTHER_IDS)
+    with selected(folder):
+        course = Course(root / "course")
+        course.release(A, ["honest", "wrong", "untouched", "late", "absent", "broken",
+                           "other"])
+        course.release(OTHER, ["honest"])
+        for student, answers in (("honest", HONEST), ("wrong", WRONG)):
+            submit(course, A, student, answers)
+        handin.submit(course, A, "untouched", course.release_path(A, "untouched").read_bytes())
+        handin.submit(course, A, "broken", '{"cells": [ this is not json')
+        # a classmate's signed notebook is refused at hand-in; an unsigned one gets this far
+        handin.submit(course, A, "other", unsigned(course.release_path(OTHER, "honest")
+                                                   .read_text()))
+        records = {r.student: r for r in grading.grade(course, A, jobs=2, sandbox=True)}
+    return folder, course, records
+
+
+@pytest.fixture
+def graded(_planar_graded):
+    """The graded course and its records by student, its folder of exercises in use."""
+    folder, course, records = _planar_graded
+    with selected(folder):
+        yield course, records
+
+
+def test_cli_basics(planar, tmp_path, capsys):
     course = tmp_path / "new"
-    assert _cli(capsys, "--course", course, "assignments")[1].split() == ASSIGNMENTS
-    code, out, _ = _cli(capsys, "--course", course, "variant", "cartesian_ik", "--student", "ann",
-                        "--json")
+    assert _cli(capsys, "--course", course, "assignments")[1].split() == [A]
+    code, out, _ = _cli(capsys, "--course", course, "variant", A, "--student", "ann", "--json")
     v = Variant.from_json(json.loads(out))
-    assert code == 0 and set(v.params) == {"d_tcp", "p_d", "R_d"} and v.student == "ann"
+    assert code == 0 and set(v.params) == {"l", "p"} and v.student == "ann"
     assert (course / "nbgrader_config.py").exists() and (course / "gradebook.db").exists()
-    code, out, _ = _cli(capsys, "--course", course, "variant", "transmission", "--student", "ann")
-    assert "not released yet" in out and "n_r =" in out
+    code, out, _ = _cli(capsys, "--course", course, "variant", A, "--student", "bo")
+    assert "not released yet" in out and "l =" in out
     roster = tmp_path / "roster.csv"
     roster.write_text("student,name\nann,Ann\nbo,Bo\n")
-    code, out, _ = _cli(capsys, "--course", course, "release", "transmission", "--roster", roster)
-    assert code == 0 and out.split() == [str(course / "release" / "transmission" / s /
-                                             "transmission.ipynb") for s in ("ann", "bo")]
+    code, out, _ = _cli(capsys, "--course", course, "release", A, "--roster", roster)
+    assert code == 0 and out.split() == [str(course / "release" / A / s / f"{A}.ipynb")
+                                         for s in ("ann", "bo")]
     code, _, err = _cli(capsys, "--course", course, "release", "nope", "--student", "x")
     assert code == 1 and "unknown assignment 'nope'" in err
-    code, _, err = _cli(capsys, "--course", course, "release", "puma_dh", "--student", "../x")
+    code, _, err = _cli(capsys, "--course", course, "release", A, "--student", "../x")
     assert code == 1 and "invalid student id" in err
-    code, _, err = _cli(capsys, "--course", course, "collect", "transmission", "--student",
+    code, _, err = _cli(capsys, "--course", course, "collect", A, "--student",
                         "zed", tmp_path / "missing.ipynb")
     assert code == 1 and "missing.ipynb: no such file" in err
 
 
-@pytest.mark.parametrize("assignment", ASSIGNMENTS)
-def test_release_notebooks_hold_no_solution_and_no_hidden_test(graded_course, assignment):
-    course, _ = graded_course
-    secret = _solution_and_hidden_lines(assignment)
-    for path in [course.release_path(assignment), course.release_path(assignment, "honest")]:
-        nb = notebooks.read(path)
-        text = "\n".join(c.source for c in nb.cells)
-        assert not secret & _text_lines(text), path
-        assert "BEGIN HIDDEN" not in text and "autograder.checks" not in text
-        assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")
-    student_nb = notebooks.read(course.release_path(assignment, "honest"))
-    params = course.stored_variant(assignment, "honest").params
-    assert notebooks.params_source(assignment, params) == student_nb.cells[1].source
+@pytest.mark.sandbox  # the course graded in the sandbox
+@pytest.mark.slow
+@pytest.mark.parametrize("student", ["", "honest"], ids=["master", "student"])
+def test_release_notebooks_hold_no_solution_and_no_hidden_test(graded, student):
+    course, _ = graded
+    secret = _solution_and_hidden_lines(A)
+    nb = notebooks.read(course.release_path(A, student) if student else course.release_path(A))
+    text = "\n".join(c.source for c in nb.cells)
+    assert not secret & _text_lines(text)
+    assert "BEGIN HIDDEN" not in text and "autograder.checks" not in text
+    assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")
+    if student:
+        params = course.stored_variant(A, student).params
+        assert notebooks.params_source(A, params) == nb.cells[1].source
 
 
-def test_grades_in_the_gradebook(graded_course):
-    course, records = graded_course
+@pytest.mark.sandbox  # the course graded in the sandbox
+@pytest.mark.slow
+def test_grades_in_the_gradebook(graded):
+    course, records = graded
     with course.gradebook() as gb:
-        for a in ASSIGNMENTS:
-            full = get(a).max_score
-            assert gb.find_submission(a, "honest").score == full
-            assert gb.find_submission(a, "wrong").score == full - WRONG_LOSS[a]
-            assert gb.find_submission(a, "untouched").score == 0
-            assert records[a]["honest"].sha256
-    assert records["workspace_3r"]["honest"].figures["answer_plot"]  # shown in the feedback
-    assert records["transmission"]["broken"].status == "unreadable"
-    assert records["transmission"]["other"].status == "wrong_assignment"
+        assert gb.find_submission(A, "honest").score == get(A).max_score == FULL
+        assert gb.find_submission(A, "wrong").score == FULL - WRONG_LOSS
+        assert gb.find_submission(A, "untouched").score == 0
+    assert records["honest"].sha256
+    assert records["broken"].status == "unreadable"
+    assert records["other"].status == "wrong_assignment" and OTHER in records["other"].message
 
 
-def test_export_reports_each_status(graded_course, capsys, tmp_path):
-    course, _ = graded_course
-    # A submission that was never graded, and a crash between check and record:
-    handin.submit(course, "puma_dh", "late", course.release_path("puma_dh", "late").read_bytes())
-    path = course.results_path("workspace_3r", "untouched")
-    saved = path.read_text()
-    record = json.loads(saved)
-    path.write_text(json.dumps({**record, "recorded": False}))
-    try:
-        code, out, _ = _cli(capsys, "--course", course.root, "export", "--csv",
-                            tmp_path / "g.csv")
-        rows = list(csv.DictReader(io.StringIO((tmp_path / "g.csv").read_text())))
-    finally:
-        path.write_text(saved)
-        _withdraw(course, "puma_dh", "late")
-    status = {(r["student"], r["assignment"]): r for r in rows}
+@pytest.mark.sandbox
+@pytest.mark.slow
+def test_a_figure_of_the_answers_is_kept_with_the_grade(tmp_path):
+    """Names workspace_3r: the one exercise with a figure cell (FIGURES), which planar_2r
+    lacks; the figure its kernel draws is in the record, for the feedback page."""
+    from .fixtures.samples import honest
+
+    course = Course(tmp_path / "c")
+    course.release("workspace_3r", ["s1"])
+    submit(course, "workspace_3r", "s1",
+           honest("workspace_3r", course.stored_variant("workspace_3r", "s1")))
+    (record,) = grading.grade(course, "workspace_3r", ["s1"], sandbox=True)
+    assert record.status == "graded" and record.figures["answer_plot"]
+
+
+def _export(capsys, course: Course, tmp_path) -> dict[tuple[str, str], dict[str, str]]:
+    code, _, err = _cli(capsys, "--course", course.root, "export", "--csv", tmp_path / "g.csv")
+    assert code == 0, err
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "g.csv").read_text())))
     assert list(rows[0])[:5] == ["student", "assignment", "score", "max_score", "status"]
-    assert status[("honest", "cartesian_ik")]["status"] == "graded"
-    assert status[("honest", "cartesian_ik")]["score"] == "12"
-    assert status[("wrong", "transmission")]["score"] == "4"
-    untouched = status[("untouched", "transmission")]
-    assert {k: untouched[k] for k in list(rows[0])[:5]} == {
-        "student": "untouched", "assignment": "transmission", "score": "0", "max_score": "6",
+    return {(r["student"], r["assignment"]): r for r in rows}
+
+
+@pytest.mark.sandbox  # the course graded in the sandbox
+@pytest.mark.slow
+def test_export_reports_each_status(graded, capsys, tmp_path):
+    course, _ = graded
+    # A submission that was never graded:
+    handin.submit(course, A, "late", course.release_path(A, "late").read_bytes())
+    try:
+        status = _export(capsys, course, tmp_path)
+    finally:
+        _withdraw(course, A, "late")
+    assert status[("honest", A)]["status"] == "graded"
+    assert status[("honest", A)]["score"] == f"{FULL:g}"
+    assert status[("wrong", A)]["score"] == f"{FULL - WRONG_LOSS:g}"
+    untouched = status[("untouched", A)]
+    assert {k: untouched[k] for k in list(untouched)[:5]} == {
+        "student": "untouched", "assignment": A, "score": "0", "max_score": f"{FULL:g}",
         "status": "graded"}
     # issue 10: no due date (late_by blank), no penalty, and each part's points
-    assert (untouched["late_by"], untouched["penalty"], untouched["test_n_r"]) == ("", "0", "0")
-    assert (status[("wrong", "transmission")]["test_J_2"],
-            status[("wrong", "transmission")]["test_n_r"]) == ("0", "2")  # WRONG loses J_2
-    assert status[("broken", "transmission")]["status"].startswith("unreadable:")
-    assert status[("other", "transmission")]["status"].startswith("wrong_assignment:")
-    assert status[("late", "transmission")]["status"] == "not submitted"
-    assert status[("late", "puma_dh")]["status"] == "not graded"
-    assert status[("untouched", "workspace_3r")]["status"].startswith("not recorded")
+    assert (untouched["late_by"], untouched["penalty"], untouched["test_ik"]) == ("", "0", "0")
+    assert (status[("wrong", A)][WRONG_PART], status[("wrong", A)]["test_ik"]) == ("0", "3")
+    assert status[("broken", A)]["status"].startswith("unreadable:")
+    assert status[("other", A)]["status"].startswith("wrong_assignment:")
+    assert status[("absent", A)]["status"] == "not submitted"
+    assert status[("late", A)]["status"] == "not graded"
+    assert status[("honest", OTHER)]["status"] == "not submitted"
+    # a crash between check and record
+    path = course.results_path(A, "untouched")
+    saved = path.read_text()
+    path.write_text(json.dumps({**json.loads(saved), "recorded": False}))
+    try:
+        status = _export(capsys, course, tmp_path)
+    finally:
+        path.write_text(saved)
+    assert status[("untouched", A)]["status"].startswith("not recorded")
 
 
-@pytest.mark.parametrize("assignment", ASSIGNMENTS)
-def test_feedback_shows_what_was_wrong_and_no_secrets(graded_course, capsys, assignment):
-    course, records = graded_course
-    _cli(capsys, "--course", course.root, "feedback-policy", assignment, "--before-due", "full")
-    code, out, _ = _cli(capsys, "--course", course.root, "feedback", assignment)
+@pytest.mark.sandbox  # the course graded in the sandbox
+@pytest.mark.slow
+def test_feedback_shows_what_was_wrong_and_no_secrets(graded, capsys):
+    course, records = graded
+    _cli(capsys, "--course", course.root, "feedback-policy", A, "--before-due", "full")
+    code, out, _ = _cli(capsys, "--course", course.root, "feedback", A)
     assert code == 0
-    secret = _solution_and_hidden_lines(assignment)
+    secret = _solution_and_hidden_lines(A)
     for student in ("wrong", "untouched"):
-        path = course.feedback_path(assignment, student)
+        path = course.feedback_path(A, student)
         assert str(path) in out.split()
         html = path.read_text()
-        submitted = _text_lines(_graded_text(course, assignment, student))
+        submitted = _text_lines(_graded_text(course, A, student))
         from html import unescape
 
         text = unescape(re.sub(r"<[^>]+>", "\n", html))
@@ -165,29 +243,27 @@ def test_feedback_shows_what_was_wrong_and_no_secrets(graded_course, capsys, ass
         assert not leaked, leaked
         assert "BEGIN HIDDEN" not in html and "autograder.checks" not in html
         assert not re.search(r"<script[^>]+src=\"https?:", html)
-        for part in records[assignment][student].parts:
+        for part in records[student].parts:
             assert unescape(part.message) in text or part.message in html
-    hidden_probe = records[assignment]["wrong"]
-    assert "Grading report" in course.feedback_path(assignment, "wrong").read_text()
-    assert hidden_probe.status == "graded"
+    assert "Grading report" in course.feedback_path(A, "wrong").read_text()
+    assert records["wrong"].status == "graded"
 
 
-def test_collect_notebook_and_lms_zip(tmp_path, capsys):
+def test_collect_notebook_and_lms_zip(planar, tmp_path, capsys):
     from datetime import UTC, datetime
 
     course = Course(tmp_path / "c")
-    course.release("transmission", ["s1", "s2"])
-    nb = course.release_path("transmission", "s1")
-    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission",
-                          "--student", "s1", nb)
-    first = course.store.current("transmission", "s1")
+    course.release(A, ["s1", "s2"])
+    nb = course.release_path(A, "s1")
+    code, out, err = _cli(capsys, "--course", course.root, "collect", A, "--student", "s1", nb)
+    first = course.store.current(A, "s1")
     assert code == 0 and out.strip() == str(course.root / first.file), err
     assert course.store.read_bytes(first) == nb.read_bytes()
     assert first.time_from == "no --submitted-at: the time of collection"
     assert abs((datetime.now(UTC) - first.submitted).total_seconds()) < 60
     archive = tmp_path / "lms.zip"
-    own = {s: course.release_path("transmission", s).read_text().replace(
-        "# n_r = ...", f"# n_r = ... ({s} wrote this)") for s in ("s1", "s2")}
+    own = {s: marked(course.release_path(A, s).read_text(), f"{s} wrote this")
+           for s in ("s1", "s2")}
     assert own["s1"] != own["s2"]
     now = datetime.now(UTC).timetuple()[:6]  # the zip's DOS time, read as UTC
 
@@ -195,88 +271,79 @@ def test_collect_notebook_and_lms_zip(tmp_path, capsys):
         return zipfile.ZipInfo(name, date_time=now)
 
     with zipfile.ZipFile(archive, "w") as zf:
-        zf.writestr(member("s2_attempt_2014-11-21_transmission.ipynb"), own["s2"])
-        zf.writestr(member("s1/transmission.ipynb"), own["s1"])
+        zf.writestr(member(f"s2_attempt_2014-11-21_{A}.ipynb"), own["s2"])
+        zf.writestr(member(f"s1/{A}.ipynb"), own["s1"])
     at = ("--submitted-at", datetime.now(UTC).isoformat())  # a member's date is no time
-    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission", *at,
-                          archive)
+    code, out, err = _cli(capsys, "--course", course.root, "collect", A, *at, archive)
     assert code == 0, err
-    current = {s: course.store.current("transmission", s) for s in ("s1", "s2")}
+    current = {s: course.store.current(A, s) for s in ("s1", "s2")}
     assert sorted(out.split()) == sorted(str(course.root / current[s].file)
                                          for s in ("s1", "s2"))
     for s in ("s1", "s2"):  # each student's own file, not the other's
-        assert _graded_text(course, "transmission", s) == own[s]
+        assert _graded_text(course, A, s) == own[s]
     # s1's notebook under s2's name: its release signature says whose it is, so it is not
     # filed as s2's (and the zip's other members are stored)
     with zipfile.ZipFile(archive, "w") as zf:
-        zf.writestr(member("s2/transmission.ipynb"), own["s1"].replace("wrote", "copied"))
-    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission", *at,
-                          archive)
+        zf.writestr(member(f"s2/{A}.ipynb"), own["s1"].replace("wrote", "copied"))
+    code, out, err = _cli(capsys, "--course", course.root, "collect", A, *at, archive)
     assert code == 0 and out == "" and "not filed: its release signature says it is s1's" in err
-    assert course.store.versions("transmission", "s2") == [current["s2"]]
+    assert course.store.versions(A, "s2") == [current["s2"]]
     # a name on no roster (an unsigned notebook: only its name says): listed and skipped;
     # --strict refuses the whole zip
     with zipfile.ZipFile(archive, "w") as zf:
-        zf.writestr(member("intruder/transmission.ipynb"), unsigned(nb.read_text()))
-    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission", *at,
-                          archive)
+        zf.writestr(member(f"intruder/{A}.ipynb"), unsigned(nb.read_text()))
+    code, out, err = _cli(capsys, "--course", course.root, "collect", A, *at, archive)
     assert code == 0 and out == "" and "intruder is not on the roster" in err, err
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission", *at,
-                        "--strict", archive)
+    code, _, err = _cli(capsys, "--course", course.root, "collect", A, *at, "--strict",
+                        archive)
     assert code == 1 and "intruder is not on the roster" in err and "lms.zip" in err
 
 
-def test_grade_refuses_without_sandbox(tmp_path, capsys, monkeypatch):
+def test_grade_refuses_without_sandbox(planar, tmp_path, capsys, monkeypatch):
     from autograder.execution import sandbox
 
     course = Course(tmp_path / "c")
-    course.release("transmission", ["s1"])
-    handin.submit(course, "transmission", "s1",
-                  course.release_path("transmission", "s1").read_bytes())
+    course.release(A, ["s1"])
+    handin.submit(course, A, "s1", course.release_path(A, "s1").read_bytes())
     monkeypatch.setattr(sandbox, "sandbox_status", lambda: (False, "bwrap: no permission"))
-    code, _, err = _cli(capsys, "--course", course.root, "grade", "transmission")
+    code, _, err = _cli(capsys, "--course", course.root, "grade", A)
     assert code == 1 and "refusing" in err and "--unsafe-no-sandbox" in err
-    assert not course.results_path("transmission", "s1").exists()
+    assert not course.results_path(A, "s1").exists()
 
 
 @pytest.mark.sandbox
-def test_student_kernel_cannot_use_the_solvers(tmp_path):
+def test_student_kernel_cannot_use_the_solvers(planar, tmp_path):
+    """The repository's solver package is not importable in the student's kernel (it would
+    hand out every reference answer)."""
     course = Course(tmp_path / "c")
-    course.release("transmission", ["s1"])
-    from autograder import grading
-
-    from .conftest import submit
-
-    cheat = {k: v for k, v in ANSWERS["transmission"].items()}
-    cheat["answer_n_r"] = ("from solutions.transmission import reduction_ratio\n"
-                           "n_r = reduction_ratio(n_bg, r_in, r_out)")
-    submit(course, "transmission", "s1", cheat)
-    (record,) = grading.grade(course, "transmission", ["s1"], sandbox=True)
+    course.release(A, ["s1"])
+    cheat = {**HONEST, "answer_ik": "import solutions\n" + HONEST["answer_ik"]}
+    submit(course, A, "s1", cheat)
+    (record,) = grading.grade(course, A, ["s1"], sandbox=True)
     assert record.parts[0].points == 0
     assert any("ModuleNotFoundError" in c.message or "No module" in c.message
                for c in record.cells)
 
 
-def test_grade_a_student_without_submission(graded_course, capsys):
-    course, _ = graded_course
-    code, out, _ = _cli(capsys, "--course", course.root, "grade", "cartesian_ik", "--student",
-                        "late")
+@pytest.mark.sandbox  # the course graded in the sandbox
+@pytest.mark.slow
+def test_grade_a_student_without_submission(graded, capsys):
+    course, _ = graded
+    code, out, _ = _cli(capsys, "--course", course.root, "grade", A, "--student", "late")
     assert code == 0 and "late\t0/0\tnot_submitted" in out
-    assert not course.results_path("cartesian_ik", "late").exists()
+    assert not course.results_path(A, "late").exists()
 
 
-def test_a_regrade_of_the_same_bytes_gives_the_same_grade(graded_course):
+@pytest.mark.sandbox  # the course graded in the sandbox
+@pytest.mark.slow
+def test_a_regrade_of_the_same_bytes_gives_the_same_grade(graded):
     """Probe inputs come from the course secret and the submission's bytes (issue 10)."""
-    course, records = graded_course
-    from autograder import grading
-
-    for assignment in ("cartesian_ik", "workspace_3r"):
-        again = {r.student: r for r in grading.grade(course, assignment, ["honest", "wrong"],
-                                                     jobs=2)}
-        for student, result in again.items():
-            first = records[assignment][student]
-            assert result.probe_seed == first.probe_seed != ""
-            assert [(p.grade_id, p.points, p.message) for p in result.parts] == \
-                [(p.grade_id, p.points, p.message) for p in first.parts], (
-                    result.status, result.message, result.cells)
-        assert again["honest"].probe_seed != again["wrong"].probe_seed  # other bytes
+    course, records = graded
+    again = {r.student: r for r in grading.grade(course, A, ["honest", "wrong"], jobs=2)}
+    for student, result in again.items():
+        first = records[student]
+        assert result.probe_seed == first.probe_seed != ""
+        assert [(p.grade_id, p.points, p.message) for p in result.parts] == \
+            [(p.grade_id, p.points, p.message) for p in first.parts], (
+                result.status, result.message, result.cells)
+    assert again["honest"].probe_seed != again["wrong"].probe_seed  # other bytes
