@@ -24,6 +24,8 @@ from .fixtures.engine import (
     FULL,
     HONEST,
     NAME,
+    OTHER,
+    OTHER_IDS,
     WRONG,
     WRONG_LOSS,
     WRONG_PART,
@@ -34,11 +36,6 @@ from .fixtures.engine import (
 )
 
 A = NAME
-#: A second assignment for the notebook of another one: planar_2r copied, its answer cells
-#: and a test cell renamed (an assignment's cells are told from another's by their grade ids).
-OTHER = "arm_2r"
-OTHER_IDS = {"answer_ik": "answer_reach", "answer_solutions": "answer_both",
-             "test_solutions": "test_both"}
 
 
 def _cli(capsys, *args) -> tuple[int, str, str]:

@@ -4,7 +4,8 @@ The naming is the LMSs' own (canvas-lms ``lib/content_zipper.rb``; Moodle
 ``mod/assign/classes/downloader.php`` for >= 4.1, ``mod/assign/locallib.php`` before it, and
 ``clean_filename`` = PARAM_FILE in ``lib/classes/param.php``); the times are their records
 (Moodle's grading worksheet, Canvas's submissions API). Matching and times are tested pure and
-fast; one test grades a term in the sandbox.
+fast; one test grades a term in the sandbox. The course's exercises are the planar_2r fixture
+and a copy of it under another name (``fixtures/engine.py``): what is tested is the engine.
 """
 
 from __future__ import annotations
@@ -19,9 +20,9 @@ from autograder import cli, lms_zip, submission_times
 from autograder.course import Course, CourseError
 
 from .conftest import release_at, unsigned
+from .fixtures.engine import HONEST, NAME, OTHER, OTHER_IDS, marked
 
-A = "transmission"
-OTHER = "workspace_3r"
+A = NAME
 RELEASED = "2014-11-01T00:00:00Z"
 DOWNLOAD = (2014, 11, 25, 10, 0, 0)  # every member of an LMS download: the download's time
 ROSTER = ("student,email,name,lms_id\n"
@@ -29,6 +30,13 @@ ROSTER = ("student,email,name,lms_id\n"
           "jose,jose@uni.edu,José Núñez,\n"     # no lms_id: Moodle's name must find him
           "ann,ann@uni.edu,Ann Lee,1203\n"
           "bo,bo@uni.edu,Bo Ng,1204\n")
+
+
+@pytest.fixture(autouse=True)
+def exercises(planar):
+    """planar_2r and a second assignment, in use for every test here."""
+    planar.add(OTHER, OTHER_IDS)
+    return planar
 
 
 def _cli(capsys, *args) -> tuple[int, str, str]:
@@ -55,19 +63,19 @@ def test_canvas_names_are_sortable_names_lowered_without_non_word_characters():
 
 
 @pytest.mark.parametrize("path, layout, name, lms_id, late, file", [
-    ("Seán OBrien_77_assignsubmission_file/transmission.ipynb",        # Moodle >= 4.1
-     "moodle", "Seán OBrien", "77", False, "transmission.ipynb"),
-    ("Seán OBrien_77_assignsubmission_file_/transmission.ipynb",       # Moodle <= 4.0
-     "moodle", "Seán OBrien", "77", False, "transmission.ipynb"),
-    ("Seán OBrien_77_assignsubmission_file_transmission.ipynb",        # not as folders
-     "moodle", "Seán OBrien", "77", False, "transmission.ipynb"),
+    ("Seán OBrien_77_assignsubmission_file/planar_2r.ipynb",        # Moodle >= 4.1
+     "moodle", "Seán OBrien", "77", False, "planar_2r.ipynb"),
+    ("Seán OBrien_77_assignsubmission_file_/planar_2r.ipynb",       # Moodle <= 4.0
+     "moodle", "Seán OBrien", "77", False, "planar_2r.ipynb"),
+    ("Seán OBrien_77_assignsubmission_file_planar_2r.ipynb",        # not as folders
+     "moodle", "Seán OBrien", "77", False, "planar_2r.ipynb"),
     ("Ann Lee_7_assignsubmission_file/sub/dir/t.ipynb",                # a sub-folder kept
      "moodle", "Ann Lee", "7", False, "sub/dir/t.ipynb"),
-    ("obrienseán_LATE_1201_98765_transmission.ipynb",
-     "canvas", "obrienseán", "1201", True, "transmission.ipynb"),
+    ("obrienseán_LATE_1201_98765_planar_2r.ipynb",
+     "canvas", "obrienseán", "1201", True, "planar_2r.ipynb"),
     ("leeann_1203_98766_my_2nd_try_12_3.ipynb",                        # file with _<d>_
      "canvas", "leeann", "1203", False, "my_2nd_try_12_3.ipynb"),
-    ("s1/transmission.ipynb", "plain", "", "", False, "transmission.ipynb"),
+    ("s1/planar_2r.ipynb", "plain", "", "", False, "planar_2r.ipynb"),
     ("Ann Lee_assignsubmission_file/t.ipynb", "plain", "", "", False, "t.ipynb"),  # no id
 ])
 def test_member_layouts(path, layout, name, lms_id, late, file):
@@ -116,7 +124,7 @@ WORKSHEET_HEADER = ('Identifier,"Full name","Email address",Status,Grade,"Maximu
 
 
 def _worksheet(tmp_path, rows: list[tuple[str, str]]):
-    body = "".join(f'"{ident}","X","x@uni.edu","Submitted for grading",,6.00,Yes,"{when}",-,\n'
+    body = "".join(f'"{ident}","X","x@uni.edu","Submitted for grading",,5.00,Yes,"{when}",-,\n'
                    for ident, when in rows)
     path = tmp_path / "worksheet.csv"
     path.write_text("\ufeff" + WORKSHEET_HEADER + body)
@@ -180,7 +188,7 @@ def _course(tmp_path, capsys) -> Course:
 
 def _nb(course: Course, student: str, mark: str, assignment: str = A) -> str:
     text = course.release_path(assignment, student).read_text()
-    out = text.replace("# n_r = ...", f"# n_r = ... ({mark})") if assignment == A else \
+    out = marked(text, mark) if assignment == A else \
         text.replace('"cells": [', f'"cells": [{{"cell_type": "markdown", "metadata": {{}}, '
                                    f'"source": "{mark}"}}, ', 1)
     assert out != text
@@ -211,13 +219,13 @@ def test_a_canvas_download_with_the_lms_naming(tmp_path, capsys):
     c = ("--course", course.root)
     assert _cli(capsys, *c, "deadline", A, "--due", "2014-11-21T09:00:00Z")[0] == 0
     members = {
-        "obrienseán_LATE_1201_9001_transmission.ipynb": _nb(course, "sean", "sean"),
-        "leeann_LATE_1203_9002_transmission.IPYNB": _nb(course, "ann", "ann"),
-        "ngbo_1204_9003_transmission.ipynb": _nb(course, "bo", "bo"),
-        "ngbo_1204_9004_workspace_3r.ipynb": _nb(course, "bo", "bo's other", OTHER),
-        "studenttest_4242_9005_transmission.ipynb": unsigned(_nb(course, "ann", "test")),
-        "gonezed_5151_9006_transmission.ipynb": unsigned(_nb(course, "ann", "dropped")),
-        "__MACOSX/._obrienseán_LATE_1201_9001_transmission.ipynb": "resource fork",
+        "obrienseán_LATE_1201_9001_planar_2r.ipynb": _nb(course, "sean", "sean"),
+        "leeann_LATE_1203_9002_planar_2r.IPYNB": _nb(course, "ann", "ann"),
+        "ngbo_1204_9003_planar_2r.ipynb": _nb(course, "bo", "bo"),
+        "ngbo_1204_9004_arm_2r.ipynb": _nb(course, "bo", "bo's other", OTHER),
+        "studenttest_4242_9005_planar_2r.ipynb": unsigned(_nb(course, "ann", "test")),
+        "gonezed_5151_9006_planar_2r.ipynb": unsigned(_nb(course, "ann", "dropped")),
+        "__MACOSX/._obrienseán_LATE_1201_9001_planar_2r.ipynb": "resource fork",
         ".DS_Store": "finder",
     }
     archive = _zip(tmp_path / "canvas.zip", members)
@@ -238,14 +246,14 @@ def test_a_canvas_download_with_the_lms_naming(tmp_path, capsys):
         in sean.time_from and "the Canvas submissions (subs.json)" in sean.time_from
     assert ann.submitted_at == "2014-11-22T09:00:00Z"
     assert ann.time_from.endswith("; Canvas marked it LATE")
-    assert "ngbo_1204_9004_workspace_3r.ipynb: not filed: bo's attempt holds 2 notebooks" \
-        in err and "this one is the notebook of workspace_3r" in err
+    assert "ngbo_1204_9004_arm_2r.ipynb: not filed: bo's attempt holds 2 notebooks" \
+        in err and "this one is the notebook of arm_2r" in err
     assert course.store.versions(OTHER, "bo") == []
-    assert "studenttest_4242_9005_transmission.ipynb: not filed: it names nobody on the " \
+    assert "studenttest_4242_9005_planar_2r.ipynb: not filed: it names nobody on the " \
         "roster (Canvas user id 4242, name studenttest)" in err
-    assert "gonezed_5151_9006_transmission.ipynb: not filed: it names nobody" in err
-    assert "ngbo_1204_9003_transmission.ipynb: filed under bo by its Canvas user id" not in err
-    assert "__MACOSX/._obrienseán_LATE_1201_9001_transmission.ipynb: skipped: macOS's" in err
+    assert "gonezed_5151_9006_planar_2r.ipynb: not filed: it names nobody" in err
+    assert "ngbo_1204_9003_planar_2r.ipynb: filed under bo by its Canvas user id" not in err
+    assert "__MACOSX/._obrienseán_LATE_1201_9001_planar_2r.ipynb: skipped: macOS's" in err
     assert ".DS_Store: skipped: a hidden file" in err
     assert "are all dated 2014-11-25T10:00:00Z, the time it was made (a download)" in err
     # --strict: the same zip is refused, nothing more is stored
@@ -263,12 +271,12 @@ def test_a_moodle_download_with_the_lms_naming(tmp_path, capsys, trailing):
     course = _course(tmp_path, capsys)
     folder = f"_assignsubmission_file{trailing}"
     members = {
-        f"Seán OBrien_1201{folder}/transmission.ipynb": _nb(course, "sean", "sean"),
-        f"José Núñez_1202{folder}/transmission.ipynb": unsigned(_nb(course, "jose", "jose")),
-        f"Ann Lee_1203{folder}/transmission.ipynb": _nb(course, "ann", "ann"),
-        f"Ann Lee_1203{folder}/scratch/.ipynb_checkpoints/transmission-checkpoint.ipynb":
+        f"Seán OBrien_1201{folder}/planar_2r.ipynb": _nb(course, "sean", "sean"),
+        f"José Núñez_1202{folder}/planar_2r.ipynb": unsigned(_nb(course, "jose", "jose")),
+        f"Ann Lee_1203{folder}/planar_2r.ipynb": _nb(course, "ann", "ann"),
+        f"Ann Lee_1203{folder}/scratch/.ipynb_checkpoints/planar_2r-checkpoint.ipynb":
             _nb(course, "ann", "checkpoint"),
-        f"Test Student_1299{folder}/transmission.ipynb": unsigned(_nb(course, "bo", "x")),
+        f"Test Student_1299{folder}/planar_2r.ipynb": unsigned(_nb(course, "bo", "x")),
     }
     archive = _zip(tmp_path / "moodle.zip", members)
     sheet = _worksheet(tmp_path, [("Participant 1201", "Friday, 21 November 2014, 9:59 AM"),
@@ -283,7 +291,7 @@ def test_a_moodle_download_with_the_lms_naming(tmp_path, capsys, trailing):
     assert "Ann Lee_1203" in err and "has no submission time of ann" in err
     assert "Test Student_1299" in err and "names nobody on the roster (Moodle participant id" \
         " 1299, name Test Student)" in err
-    assert "transmission-checkpoint.ipynb: skipped: a hidden file" in err
+    assert "planar_2r-checkpoint.ipynb: skipped: a hidden file" in err
     code, _, err = _cli(capsys, "--course", course.root, "collect", A, "--times", sheet,
                         "--times-timezone", "Europe/Rome", "--submitted-at",
                         "2014-11-21T08:30Z", archive)
@@ -297,8 +305,8 @@ def test_download_dates_are_never_submission_times(tmp_path, capsys):
     """All members of one time: the download's. Without --times or --submitted-at the zip is
     refused (nothing stored), so no lateness is ever taken from a download's date."""
     course = _course(tmp_path, capsys)
-    members = {"obrienseán_1201_1_transmission.ipynb": _nb(course, "sean", "sean"),
-               "leeann_1203_2_transmission.ipynb": _nb(course, "ann", "ann")}
+    members = {"obrienseán_1201_1_planar_2r.ipynb": _nb(course, "sean", "sean"),
+               "leeann_1203_2_planar_2r.ipynb": _nb(course, "ann", "ann")}
     code, _, err = _cli(capsys, "--course", course.root, "collect", A,
                         _zip(tmp_path / "d.zip", members))
     assert code == 1 and "are all dated 2014-11-25T10:00:00Z, the time it was made (a " \
@@ -315,7 +323,7 @@ def test_an_e_mailed_zip_takes_submitted_at_never_its_forged_member_date(tmp_pat
     course = _course(tmp_path, capsys)
     c = ("--course", course.root)
     assert _cli(capsys, *c, "deadline", A, "--due", "2014-11-21T09:00:00Z")[0] == 0
-    archive = _zip(tmp_path / "mail.zip", {"ann/transmission.ipynb": _nb(course, "ann", "m")},
+    archive = _zip(tmp_path / "mail.zip", {"ann/planar_2r.ipynb": _nb(course, "ann", "m")},
                    date_time=(2014, 11, 20, 9, 0, 0))  # "on time", says the sender's clock
     code, _, err = _cli(capsys, *c, "collect", A, archive)
     assert code == 1 and "the sender's clock, not submission times" in err, err
@@ -333,24 +341,24 @@ def test_an_e_mailed_zip_takes_submitted_at_never_its_forged_member_date(tmp_pat
 
 def test_an_attempt_with_two_notebooks_of_the_assignment_files_neither(tmp_path, capsys):
     course = _course(tmp_path, capsys)
-    members = {"ann/transmission.ipynb": _nb(course, "ann", "one"),
-               "ann/transmission (copy).ipynb": _nb(course, "ann", "two"),
-               "bo/transmission.ipynb": _nb(course, "bo", "bo")}
+    members = {"ann/planar_2r.ipynb": _nb(course, "ann", "one"),
+               "ann/planar_2r (copy).ipynb": _nb(course, "ann", "two"),
+               "bo/planar_2r.ipynb": _nb(course, "bo", "bo")}
     code, _, err = _cli(capsys, "--course", course.root, "collect", A, "--submitted-at",
                         "2014-11-21T08:00Z", _zip(tmp_path / "z.zip", members))
     assert code == 0, err
     assert course.store.versions(A, "ann") == [] and "(bo)" in _graded(course, "bo")
     assert err.count("not filed: ann's attempt holds 2 notebooks") == 2
-    assert "2 of them are signed for transmission (a copy?): collect the right one with " \
+    assert "2 of them are signed for planar_2r (a copy?): collect the right one with " \
         "--student ann" in err
     # an unsigned scratch copy beside the signed notebook: the signed one is filed
-    members = {"ann/transmission.ipynb": _nb(course, "ann", "signed"),
+    members = {"ann/planar_2r.ipynb": _nb(course, "ann", "signed"),
                "ann/scratch.ipynb": unsigned(_nb(course, "ann", "scratch"))}
     code, _, err = _cli(capsys, "--course", course.root, "collect", A, "--submitted-at",
                         "2014-11-21T08:00Z", _zip(tmp_path / "z2.zip", members))
     assert code == 0 and "(signed)" in _graded(course, "ann"), err
     assert "scratch.ipynb: not filed: ann's attempt holds 2 notebooks" in err
-    assert "this one is not signed for transmission, transmission.ipynb was filed" in err
+    assert "this one is not signed for planar_2r, planar_2r.ipynb was filed" in err
 
 
 def test_a_single_notebook_takes_its_lms_time_and_a_lone_other_notebook_is_not_filed(
@@ -368,20 +376,20 @@ def test_a_single_notebook_takes_its_lms_time_and_a_lone_other_notebook_is_not_f
     code, _, err = _cli(capsys, *c, "collect", A, "--student", "ann", "--times", subs, ann)
     assert code == 1 and "has no submission time of ann (lms_id 1203)" in err, err
     assert course.store.versions(A, "ann") == []
-    archive = _zip(tmp_path / "o.zip", {"ann/workspace_3r.ipynb": _nb(course, "ann", "o",
+    archive = _zip(tmp_path / "o.zip", {"ann/arm_2r.ipynb": _nb(course, "ann", "o",
                                                                       OTHER)})
     code, out, err = _cli(capsys, *c, "collect", A, "--submitted-at", "2014-11-21T08:00Z",
                           archive)
-    assert code == 0 and out == "" and "not filed: it is ann's notebook of workspace_3r, " \
-        "not of transmission" in err, err
+    assert code == 0 and out == "" and "not filed: it is ann's notebook of arm_2r, " \
+        "not of planar_2r" in err, err
     # the id files it; a name that is another student's is said, not filed silently
-    archive = _zip(tmp_path / "n.zip", {"leeann_1204_1_transmission.ipynb":
+    archive = _zip(tmp_path / "n.zip", {"leeann_1204_1_planar_2r.ipynb":
                                         unsigned(_nb(course, "bo", "by id"))})
     code, _, err = _cli(capsys, *c, "collect", A, "--submitted-at", "2014-11-21T08:30Z",
                         archive)
     assert code == 0 and "(by id)" in course.store.read_bytes(
         course.store.current(A, "bo")).decode(), err
-    assert "leeann_1204_1_transmission.ipynb: filed under bo by its Canvas user id, but its " \
+    assert "leeann_1204_1_planar_2r.ipynb: filed under bo by its Canvas user id, but its " \
         "name is ann's: check the roster's lms_id" in err
     assert course.store.versions(A, "ann") == [] and course.store.versions(OTHER, "ann") == []
 
@@ -404,9 +412,9 @@ def test_versions_and_drop_version(tmp_path, capsys):
         f"{first.id}\t{first.sha256[:12]}\t2014-11-20T08:00:00Z\t--submitted-at\t",
         f"{second.id}\t{second.sha256[:12]}\t2014-11-21T08:00:00Z\t--submitted-at\tgraded"]
     code, _, err = _cli(capsys, *c, "versions", A, "--student", "bo")
-    assert code == 1 and "bo has no stored version of transmission" in err
+    assert code == 1 and "bo has no stored version of planar_2r" in err
     code, _, err = _cli(capsys, *c, "drop-version", A, "--student", "ann", "--version", 999)
-    assert code == 1 and "ann has no stored version 999 of transmission" in err
+    assert code == 1 and "ann has no stored version 999 of planar_2r" in err
     code, out, err = _cli(capsys, *c, "drop-version", A, "--student", "ann", "--version",
                           second.id)
     assert code == 0, err
@@ -437,7 +445,7 @@ def test_canvas_and_moodle_downloads_are_graded_with_no_on_time_student_late(tmp
     --times: on-time students (Canvas LATE_ among them) lose nothing, the late one does."""
     from autograder import notebooks
 
-    from .fixtures.samples import ANSWERS, fill
+    from .fixtures.samples import fill
 
     course = _course(tmp_path, capsys)
     c = ("--course", course.root)
@@ -446,14 +454,14 @@ def test_canvas_and_moodle_downloads_are_graded_with_no_on_time_student_late(tmp
         assert _cli(capsys, *c, *args)[0] == 0
 
     def honest(student: str) -> str:
-        return notebooks.dumps(fill(course.student_template(A, student), ANSWERS[A]))
+        return notebooks.dumps(fill(course.student_template(A, student), HONEST))
 
     canvas = _zip(tmp_path / "canvas.zip", {
-        "obrienseán_LATE_1201_1_transmission.ipynb": honest("sean"),
-        "obrienseán_LATE_1201_2_workspace_3r.IPYNB": _nb(course, "sean", "other", OTHER),
-        "leeann_LATE_1203_3_transmission.ipynb": honest("ann"),
-        "studenttest_4242_4_transmission.ipynb": unsigned(honest("bo")),
-        "__MACOSX/._leeann_LATE_1203_3_transmission.ipynb": "fork"})
+        "obrienseán_LATE_1201_1_planar_2r.ipynb": honest("sean"),
+        "obrienseán_LATE_1201_2_arm_2r.IPYNB": _nb(course, "sean", "other", OTHER),
+        "leeann_LATE_1203_3_planar_2r.ipynb": honest("ann"),
+        "studenttest_4242_4_planar_2r.ipynb": unsigned(honest("bo")),
+        "__MACOSX/._leeann_LATE_1203_3_planar_2r.ipynb": "fork"})
     subs = _canvas_times(tmp_path / "subs.json", {"1201": "2014-11-21T08:59:58Z",
                                                   "1203": "2014-11-22T09:00:00Z"})
     code, _, err = _cli(capsys, *c, "collect", A, "--times", subs, canvas)
@@ -463,12 +471,12 @@ def test_canvas_and_moodle_downloads_are_graded_with_no_on_time_student_late(tmp
     for name, folder in (("new.zip", "José Núñez_1202_assignsubmission_file"),
                          ("old.zip", "Bo Ng_1204_assignsubmission_file_")):
         student = "jose" if name == "new.zip" else "bo"
-        archive = _zip(tmp_path / name, {f"{folder}/transmission.ipynb": honest(student)})
+        archive = _zip(tmp_path / name, {f"{folder}/planar_2r.ipynb": honest(student)})
         code, _, err = _cli(capsys, *c, "collect", A, "--times", sheet, "--times-timezone",
                             "Europe/Rome", archive)
         assert code == 0, err
     code, out, err = _cli(capsys, *c, "grade", A, "--jobs", "2")
-    assert code == 0 and out.count("\t6/6\tgraded") == 4, out + err
+    assert code == 0 and out.count("\t5/5\tgraded") == 4, out + err
     code, out, _ = _cli(capsys, *c, "export")
     import csv
     import io
@@ -476,6 +484,6 @@ def test_canvas_and_moodle_downloads_are_graded_with_no_on_time_student_late(tmp
     rows = {r["student"]: r for r in csv.DictReader(io.StringIO(out)) if r["assignment"] == A}
     assert {s: (rows[s]["score"], rows[s]["late_by"], rows[s]["penalty"])
             for s in ("sean", "jose", "ann", "bo")} == {
-        "sean": ("6", "0", "0"), "jose": ("6", "0", "0"), "bo": ("6", "0", "0"),
-        "ann": ("6", "24", "0.6")}
+        "sean": ("5", "0", "0"), "jose": ("5", "0", "0"), "bo": ("5", "0", "0"),
+        "ann": ("5", "24", "0.5")}
     assert course.store.versions(OTHER, "sean") == []
