@@ -25,11 +25,10 @@ from .fixtures.engine import (
     HONEST,
     NAME,
     OTHER,
-    OTHER_IDS,
     WRONG,
     WRONG_LOSS,
     WRONG_PART,
-    copy_fixture,
+    copy_other,
     exercises_folder,
     marked,
     selected,
@@ -84,7 +83,7 @@ def _planar_graded(tmp_path_factory):
     Graded in the sandbox, once for the module."""
     root = tmp_path_factory.mktemp("graded")
     folder = exercises_folder(root)
-    copy_fixture(folder, OTHER, OTHER_IDS)
+    copy_other(folder)
     with selected(folder):
         course = Course(root / "course")
         course.release(A, ["honest", "wrong", "untouched", "late", "absent", "broken",

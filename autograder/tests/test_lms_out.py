@@ -2,7 +2,9 @@
 blank cell, Canvas columns and the instructor's own gradebook export, Moodle's user mapping,
 and the feedback/release zips in each LMS's bulk-upload naming.
 
-Pure and fast: no kernel, no sandbox. A graded submission is written as ``grade`` writes it
+Pure and fast: no kernel, no sandbox. The course's exercises are the planar_2r fixture and, where
+two assignments are needed, a renamed copy of it (``fixtures/engine.py``): what is tested is the
+engine. A graded submission is written as ``grade`` writes it
 (its gradebook entry and its result file). The LMSs' own rules are ported into this file from
 their source, independently of the engine's code, and the engine's files are run through them:
 
@@ -31,7 +33,9 @@ from autograder import cli, export, feedback, lms, lms_upload, roster
 from autograder.course import Course, CourseError, write_json
 from autograder.results import Result, Status
 
-A = "transmission"
+from .fixtures.engine import NAME, OTHER
+
+A = NAME
 ROSTER = ("student,email,sis_id,name,lms_id\n"
           "ann,ann@uni.edu,S01,Ann Lee,17\n"
           "bo,bo@uni.edu,S02,Bo_Ng,18\n"
@@ -121,6 +125,13 @@ def moodle_importer_participant(path: str) -> int | None:
 
 
 # ---------------------------------------------------------------------- a course
+@pytest.fixture(autouse=True)
+def exercises(planar):
+    """planar_2r and a second assignment, in use for every test here."""
+    planar.add_other()
+    return planar
+
+
 def _course(tmp_path, students=("ann", "bo", "cy", "di", "ed")) -> Course:
     course = Course(tmp_path / "c")
     path = tmp_path / "roster.csv"
@@ -144,7 +155,7 @@ def _grade(course: Course, student: str, fraction: float = 1.0) -> None:
 
 @pytest.fixture
 def graded(tmp_path):
-    """ann 6/6, bo 3/6, ed 6/6 graded; cy and di not."""
+    """ann 5/5, bo 2.5/5, ed 5/5 graded; cy and di not."""
     course = _course(tmp_path)
     for student, fraction in (("ann", 1.0), ("bo", 0.5), ("ed", 1.0)):
         _grade(course, student, fraction)
@@ -165,11 +176,11 @@ def test_canvas_file_changes_only_the_graded_students_scores(graded):
     the old file wrote for cy and di, would clear their scores (no_change_to_value?)."""
     assert not canvas_no_change("", "4")  # the rule this file is built for
     text, notes = export.write_lms(graded, None, "canvas")
-    current = {"17": "1", "18": "1", "19": "4", "di": "5", "21": "6"}
-    assert canvas_import(text, current, 5) == {"17": "6", "18": "3"}  # ed's 6 is unchanged
+    current = {"17": "1", "18": "1", "19": "4", "di": "5", "21": "5"}
+    assert canvas_import(text, current, 5) == {"17": "5", "18": "2.5"}  # ed's 5 is unchanged
     assert [r[3] for r in csv.reader(io.StringIO(text))][2:] == ["ann", "bo", "ed"]
-    assert notes == ["cy: no grade for transmission (not submitted): left out",
-                     "di: no grade for transmission (not submitted): left out"]
+    assert notes == ["cy: no grade for planar_2r (not submitted): left out",
+                     "di: no grade for planar_2r (not submitted): left out"]
 
 
 @pytest.mark.filterwarnings("ignore:Object of type")
@@ -179,24 +190,24 @@ def test_moodle_file_gives_no_student_no_grade_and_no_row_to_the_previous_one(gr
     and whoever lacks the mapped field is named, not written."""
     users = {"ann@uni.edu": 1, "bo@uni.edu": 2, "di@uni.edu": 4, "ed@uni.edu": 5}
     text, notes = export.write_lms(graded, None, "moodle")
-    assert moodle_import(text, "Email address", users, A) == {1: 6.0, 2: 3.0, 5: 6.0}
+    assert moodle_import(text, "Email address", users, A) == {1: 5.0, 2: 2.5, 5: 5.0}
     by_id = {"S01": 1, "S02": 2, "S03": 3, "S05": 5}
     text, notes = export.write_lms(graded, None, "moodle", moodle_map="idnumber")
-    assert moodle_import(text, "ID number", by_id, A) == {1: 6.0, 2: 3.0, 5: 6.0}
+    assert moodle_import(text, "ID number", by_id, A) == {1: 5.0, 2: 2.5, 5: 5.0}
     _grade(graded, "di")  # graded, but no sis_id: an idnumber file cannot find di
     text, notes = export.write_lms(graded, None, "moodle", moodle_map="idnumber")
     assert [r["Username"] for r in csv.DictReader(io.StringIO(text))] == ["ann", "bo", "ed"]
     assert "di: no ID number on the roster (sis_id), which --moodle-map idnumber finds a " \
            "user by: left out" in notes
     text, _ = export.write_lms(graded, None, "moodle")  # by email, di is found
-    assert moodle_import(text, "Email address", users, A)[4] == 6.0
+    assert moodle_import(text, "Email address", users, A)[4] == 5.0
 
 
 @pytest.mark.filterwarnings("ignore:Object of type")
 def test_the_moodle_port_shows_what_a_blank_key_or_cell_would_do(graded):
     """The two dangers, through the same port: a blank key puts cy's grade on bo; a blank
     grade cell is No grade. (If the port accepted these, the test above would prove less.)"""
-    text = "Email address,transmission\nbo@uni.edu,3\n,5\nann@uni.edu,\n"
+    text = "Email address,planar_2r\nbo@uni.edu,3\n,5\nann@uni.edu,\n"
     assert moodle_import(text, "Email address", {"bo@uni.edu": 2, "ann@uni.edu": 1}, A) == \
         {2: 5.0, 1: None}
 
@@ -206,12 +217,12 @@ def test_several_columns_write_only_rows_with_every_grade(tmp_path):
     """With two assignments a row with one blank cell would clear that score: such a row is
     left out, naming the missing one; with one grade each it is written."""
     course = _course(tmp_path, ("ann", "bo"))
-    course.release("puma_dh", ["ann", "bo"])
+    course.release(OTHER, ["ann", "bo"])
     _grade(course, "ann")
     _grade(course, "bo")
     text, notes = export.write_lms(course, None, "canvas")
     assert [r[3] for r in csv.reader(io.StringIO(text))][2:] == []
-    assert notes[0] == "ann: no grade for puma_dh (not submitted): left out"
+    assert notes[0] == "ann: no grade for arm_2r (not submitted): left out"
     text, notes = export.write_lms(course, None, "canvas", [A])
     assert [r[3] for r in csv.reader(io.StringIO(text))][2:] == ["ann", "bo"] and not notes
 
@@ -225,7 +236,7 @@ def test_canvas_column_names_the_existing_assignment(graded, capsys):
     header = next(csv.reader(io.StringIO(out)))
     assert header[5] == "HW 2 (123456)"
     assert CANVAS_TITLE_AND_ID.match(header[5]).groups() == ("HW 2", "123456")
-    assert "cy: no grade for transmission" in err and "2 student(s) left out" in err
+    assert "cy: no grade for planar_2r" in err and "2 student(s) left out" in err
     code, _, err = _cli(capsys, "--course", graded.root, "export", "--lms", "canvas",
                         "--canvas-column", "HW 2 (123456)")
     assert code == 1 and "give --assignment A" in err  # two assignments? one column.
@@ -233,13 +244,13 @@ def test_canvas_column_names_the_existing_assignment(graded, capsys):
     assert code == 1 and "give --lms canvas|moodle" in err
 
 
-TEMPLATE = ("\ufeffStudent,ID,SIS User ID,SIS Login ID,Section,HW 1 (111),transmission (777),"
+TEMPLATE = ("\ufeffStudent,ID,SIS User ID,SIS Login ID,Section,HW 1 (111),planar_2r (777),"
             "Current Score,Final Score\n"
-            "    Points Possible,,,,,10,6.00,(read only),(read only)\n"
+            "    Points Possible,,,,,10,5.00,(read only),(read only)\n"
             ",,,,,,Manual Posting,,\n"
             '"Lee, Ann",17,X01,x-ann,Sec A,9,2,50,50\n'      # by ID
             '"Ng, Bo",,S02,x-bo,Sec A,8,,40,40\n'             # by SIS User ID
-            '"Oz, Ed",,,ed,Sec B,7,6,30,30\n'                 # by SIS Login ID
+            '"Oz, Ed",,,ed,Sec B,7,5,30,30\n'                 # by SIS Login ID
             '"Po, Cy",19,S03,cy,Sec B,6,5,20,20\n'            # not graded: not written
             "Test Student,99,,,Sec A,,,0,0\n")
 
@@ -251,15 +262,15 @@ def test_the_instructors_canvas_export_is_filled_in_its_own_column_and_rows(grad
     text, notes = export.write_lms(graded, None, "canvas", template=template)
     rows = list(csv.reader(io.StringIO(text)))
     assert rows[0] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section",
-                       "transmission (777)"]
-    assert rows[1] == ["    Points Possible", "", "", "", "", "6.00"]  # Canvas's points
-    assert rows[2:] == [["Lee, Ann", "17", "X01", "x-ann", "Sec A", "6"],
-                        ["Ng, Bo", "", "S02", "x-bo", "Sec A", "3"],
-                        ["Oz, Ed", "", "", "ed", "Sec B", "6"]]
-    current = {"17": "2", "S02": "", "ed": "6", "19": "5", "99": ""}
-    assert canvas_import(text, current, 5) == {"17": "6", "S02": "3"}  # ed's 6 unchanged
-    assert set(notes) == {"cy: no grade for transmission (not submitted): left out",
-                          "di: no grade for transmission (not submitted): left out"}
+                       "planar_2r (777)"]
+    assert rows[1] == ["    Points Possible", "", "", "", "", "5.00"]  # Canvas's points
+    assert rows[2:] == [["Lee, Ann", "17", "X01", "x-ann", "Sec A", "5"],
+                        ["Ng, Bo", "", "S02", "x-bo", "Sec A", "2.5"],
+                        ["Oz, Ed", "", "", "ed", "Sec B", "5"]]
+    current = {"17": "2", "S02": "", "ed": "5", "19": "5", "99": ""}
+    assert canvas_import(text, current, 5) == {"17": "5", "S02": "2.5"}  # ed's 5 unchanged
+    assert set(notes) == {"cy: no grade for planar_2r (not submitted): left out",
+                          "di: no grade for planar_2r (not submitted): left out"}
     text, _ = export.write_lms(graded, None, "canvas", [A], "HW 1 (111)", template)
     assert next(csv.reader(io.StringIO(text)))[5] == "HW 1 (111)"
 
@@ -268,15 +279,15 @@ def test_the_instructors_canvas_export_is_filled_in_its_own_column_and_rows(grad
 def test_a_template_student_missing_is_named_and_a_missing_cell_keeps_canvas_value(
         tmp_path):
     course = _course(tmp_path, ("ann", "bo", "ed"))
-    course.release("puma_dh", ["ann", "bo", "ed"])
+    course.release(OTHER, ["ann", "bo", "ed"])
     _grade(course, "ann")
     _grade(course, "ed")
     template = tmp_path / "canvas.csv"
-    template.write_text("Student,ID,SIS Login ID,Section,transmission,puma_dh (5)\n"
+    template.write_text("Student,ID,SIS Login ID,Section,planar_2r,arm_2r (5)\n"
                         "Lee Ann,17,ann,A,1,4\n")
     text, notes = export.write_lms(course, None, "canvas", template=template)
-    assert list(csv.reader(io.StringIO(text)))[1:] == [["Lee Ann", "17", "ann", "A", "6", "4"]]
-    assert notes == ["bo: no grade for transmission (not submitted), puma_dh (not submitted): "
+    assert list(csv.reader(io.StringIO(text)))[1:] == [["Lee Ann", "17", "ann", "A", "5", "4"]]
+    assert notes == ["bo: no grade for planar_2r (not submitted), arm_2r (not submitted): "
                      "left out", f"ed: not in {template} (no row with their ID, SIS User ID or "
                      "SIS Login ID): left out"]
 
@@ -284,11 +295,11 @@ def test_a_template_student_missing_is_named_and_a_missing_cell_keeps_canvas_val
 @pytest.mark.filterwarnings("ignore:Object of type")
 def test_bad_templates_are_refused_with_one_sentence(graded, tmp_path, capsys):
     template = tmp_path / "t.csv"
-    for text, message in (("Name,ID,Section,transmission\n", "not a Canvas gradebook export"),
-                          ("Student,ID,SIS Login ID,Group,transmission\n", "no Section column"),
-                          ("Student,ID,Section,HW 9\n", "no column for transmission"),
-                          ("Student,ID,Section,transmission,transmission (4)\n",
-                           "2 columns for transmission")):
+    for text, message in (("Name,ID,Section,planar_2r\n", "not a Canvas gradebook export"),
+                          ("Student,ID,SIS Login ID,Group,planar_2r\n", "no Section column"),
+                          ("Student,ID,Section,HW 9\n", "no column for planar_2r"),
+                          ("Student,ID,Section,planar_2r,planar_2r (4)\n",
+                           "2 columns for planar_2r")):
         template.write_text(text)
         code, _, err = _cli(capsys, "--course", graded.root, "export", "--lms", "canvas",
                             "--template", template, "--csv", tmp_path / "out.csv")
@@ -323,12 +334,12 @@ def _download(course: Course, tmp_path, members: dict[str, str]):
 
 def test_canvas_feedback_zip_is_named_for_canvas_reupload(tmp_path):
     course = _course(tmp_path)
-    _download(course, tmp_path, {"leeann_17_9001_transmission.ipynb": "ann",
-                                 "ngbo_LATE_18_9002_transmission-2.ipynb": "bo",
-                                 "cy/transmission.ipynb": "cy",
+    _download(course, tmp_path, {"leeann_17_9001_planar_2r.ipynb": "ann",
+                                 "ngbo_LATE_18_9002_planar_2r-2.ipynb": "bo",
+                                 "cy/planar_2r.ipynb": "cy",
                                  # Canvas user 99 handed in ed's signed notebook: filed as
                                  # ed's, but no upload may go to user 99's record
-                                 "ozed_99_9003_transmission.ipynb": "ed"})
+                                 "ozed_99_9003_planar_2r.ipynb": "ed"})
     pages = [_page(course, s) for s in ("ann", "bo", "cy", "di", "ed")]
     dest, left_out = feedback.write_zip(course, A, pages, tmp_path / "fb.zip", "canvas")
     with zipfile.ZipFile(dest) as zf:
@@ -337,10 +348,10 @@ def test_canvas_feedback_zip_is_named_for_canvas_reupload(tmp_path):
     assert names == ["leeann_17_9001_feedback.html", "ngbo_LATE_18_9002_feedback.html"]
     assert [canvas_reupload_ids(n) for n in names] == [("17", "9001"), ("18", "9002")]
     assert left_out == [
-        "cy: no file of theirs from a Canvas download of transmission is stored (Canvas files "
+        "cy: no file of theirs from a Canvas download of planar_2r is stored (Canvas files "
         "an upload only beside a file the student submitted in Canvas: collect the Canvas "
         "download first)", "di: no lms_id (Canvas user id) on the roster",
-        "ed: no file of theirs from a Canvas download of transmission is stored (Canvas files "
+        "ed: no file of theirs from a Canvas download of planar_2r is stored (Canvas files "
         "an upload only beside a file the student submitted in Canvas: collect the Canvas "
         "download first)"]
 
@@ -349,7 +360,7 @@ def test_moodle_feedback_zip_is_named_for_moodles_feedback_upload(tmp_path):
     course = _course(tmp_path)
     # bo's participant id in this assignment is 55 (Moodle's ids are per assignment), not
     # the roster's 18; ann's comes from the roster; di has none.
-    _download(course, tmp_path, {"Bo Ng_55_assignsubmission_file_/transmission.ipynb": "bo",
+    _download(course, tmp_path, {"Bo Ng_55_assignsubmission_file_/planar_2r.ipynb": "bo",
                                  "all/Mr Ed Oz_56_assignsubmission_file_/x.ipynb": "ed"})
     graded = Course(course.root)  # ed's name from the download when the roster had none
     write_json(graded.roster_path(), roster.load(graded) | {"ed": {"lms_id": "21"}})
@@ -357,18 +368,18 @@ def test_moodle_feedback_zip_is_named_for_moodles_feedback_upload(tmp_path):
     dest, left_out = feedback.write_zip(course, A, pages, tmp_path / "fb.zip", "moodle")
     with zipfile.ZipFile(dest) as zf:
         names = zf.namelist()
-    assert names == ["Ann Lee_17_assignsubmission_file_/transmission.html",
-                     "Bo Ng_55_assignsubmission_file_/transmission.html",
-                     "Mr Ed Oz_56_assignsubmission_file_/transmission.html"]
+    assert names == ["Ann Lee_17_assignsubmission_file_/planar_2r.html",
+                     "Bo Ng_55_assignsubmission_file_/planar_2r.html",
+                     "Mr Ed Oz_56_assignsubmission_file_/planar_2r.html"]
     assert [moodle_importer_participant(n) for n in names] == [17, 55, 56]
     assert left_out == ["di: no Moodle participant id (no lms_id on the roster and no Moodle "
-                        "download of transmission collected)"]
+                        "download of planar_2r collected)"]
 
 
 def test_without_lms_the_zip_keeps_a_folder_per_student(tmp_path):
     course = _course(tmp_path, ("ann",))
     dest, left_out = feedback.write_zip(course, A, [_page(course, "ann")], tmp_path / "f.zip")
-    assert zipfile.ZipFile(dest).namelist() == ["ann/transmission.html"] and not left_out
+    assert zipfile.ZipFile(dest).namelist() == ["ann/planar_2r.html"] and not left_out
 
 
 def test_a_zip_nobody_can_be_named_in_is_not_written(tmp_path):
@@ -389,7 +400,7 @@ def test_release_zip_for_moodle_puts_each_notebook_on_its_record(tmp_path, capsy
         folders = {n.split("/")[0] for n in zf.namelist()}
         assert folders == {"Ann Lee_17_assignsubmission_file_", "Bo Ng_18_assignsubmission_file_",
                            "Cy Po_19_assignsubmission_file_", "Ed Oz_21_assignsubmission_file_"}
-        data = zf.read("Bo Ng_18_assignsubmission_file_/transmission.ipynb")
+        data = zf.read("Bo Ng_18_assignsubmission_file_/planar_2r.ipynb")
     assert data == course.release_path(A, "bo").read_bytes()
     assert {moodle_importer_participant(f + "/x") for f in folders} == {17, 18, 19, 21}
     assert "di: no Moodle participant id" in err and "1 student(s) left out" in err

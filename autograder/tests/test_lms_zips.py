@@ -20,7 +20,7 @@ from autograder import cli, lms_zip, submission_times
 from autograder.course import Course, CourseError
 
 from .conftest import release_at, unsigned
-from .fixtures.engine import HONEST, NAME, OTHER, OTHER_IDS, marked
+from .fixtures.engine import HONEST, NAME, OTHER, marked
 
 A = NAME
 RELEASED = "2014-11-01T00:00:00Z"
@@ -35,7 +35,7 @@ ROSTER = ("student,email,name,lms_id\n"
 @pytest.fixture(autouse=True)
 def exercises(planar):
     """planar_2r and a second assignment, in use for every test here."""
-    planar.add(OTHER, OTHER_IDS)
+    planar.add_other()
     return planar
 
 
