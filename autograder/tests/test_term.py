@@ -1,5 +1,9 @@
 """A whole term through the command line (issue 10): closed pipes, LMS names read against the
-roster, every version kept, deadlines and late work, LMS grade files, bulk feedback, copies."""
+roster, every version kept, deadlines and late work, LMS grade files, bulk feedback, copies.
+
+The term's exercise is the planar_2r fixture (``fixtures/engine.py``), in use for every test
+here, in this process and in the CLI's subprocesses: what is tested is the engine.
+"""
 
 from __future__ import annotations
 
@@ -12,8 +16,16 @@ import pytest
 from autograder import cli
 
 from .conftest import release_at, unsigned
+from .fixtures.engine import FULL, HONEST, NAME, exercises_folder, marked, selected
 
 ROOT = Path(__file__).resolve().parents[2]
+A = NAME
+
+
+@pytest.fixture(autouse=True)
+def exercises(planar):
+    """planar_2r, in use for every test here."""
+    return planar
 
 
 def _cli(capsys, *args) -> tuple[int, str, str]:
@@ -22,8 +34,8 @@ def _cli(capsys, *args) -> tuple[int, str, str]:
     return code, out, err
 
 
-def _closed_pipe(tmp_path, *args) -> None:
-    proc = subprocess.Popen([sys.executable, "-m", "autograder", "--course",
+def _closed_pipe(tmp_path, exercises, *args) -> None:
+    proc = subprocess.Popen([sys.executable, "-m", "autograder", *exercises.args, "--course",
                              str(tmp_path / "c"), *args], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     proc.stdout.close()  # before the command writes anything
@@ -32,20 +44,22 @@ def _closed_pipe(tmp_path, *args) -> None:
     assert err == "", err
 
 
-def test_a_closed_pipe_ends_quietly(tmp_path):
+def test_a_closed_pipe_ends_quietly(tmp_path, exercises):
     """``assignments | head``: the reader closes early; no 'Broken pipe' error (a light
     command: one cold start of well under a second, so the fast tier keeps it)."""
-    _closed_pipe(tmp_path, "assignments")
+    _closed_pipe(tmp_path, exercises, "assignments")
 
 
-@pytest.mark.slow  # two cold starts of a command that imports the solvers (seconds each)
-def test_a_closed_pipe_after_a_heavy_command_ends_quietly(tmp_path):
-    """``variant ... --json | head``, and the same with the pipe open: all of it."""
-    _closed_pipe(tmp_path, "variant", "transmission", "--student", "s", "--json")
+@pytest.mark.slow  # two cold starts of a command that loads an exercise (seconds each)
+def test_a_closed_pipe_after_a_heavy_command_ends_quietly(tmp_path, exercises):
+    """``variant ... --json | head``, and the same with the pipe open: all of it (the folder
+    of exercises from $AUTOGRADER_EXERCISES here, from --exercises above)."""
+    _closed_pipe(tmp_path, exercises, "variant", A, "--student", "s", "--json")
     done = subprocess.run([sys.executable, "-m", "autograder", "--course", str(tmp_path / "c"),
-                           "variant", "transmission", "--student", "s", "--json"], cwd=ROOT,
+                           "variant", A, "--student", "s", "--json"], cwd=ROOT,
                           capture_output=True, text=True)
-    assert done.returncode == 0 and done.stdout.startswith("{")  # an open pipe: all of it
+    assert done.returncode == 0 and done.stdout.startswith("{"), done.stderr  # all of it
+    assert '"assignment": "planar_2r"' in done.stdout
 
 
 # ---------------------------------------------------------------------- helpers
@@ -62,18 +76,16 @@ def _course(tmp_path, capsys, students=("s1", "s2"), roster_text=None):
         roster_text = "\n".join(students) + "\n"
     roster = tmp_path / "roster.csv"
     roster.write_text(roster_text)
-    code, _, err = _cli(capsys, "--course", course.root, "release", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "release", "planar_2r",
                         "--roster", roster)
     assert code == 0, err
-    release_at(course, "transmission", RELEASED)
+    release_at(course, "planar_2r", RELEASED)
     return course
 
 
 def _nb(course, student: str, mark: str) -> str:
-    text = course.release_path("transmission", student).read_text()
-    out = text.replace("# n_r = ...", f"# n_r = ... ({mark})")
-    assert out != text
-    return out
+    text = course.release_path("planar_2r", student).read_text()
+    return marked(text, mark)
 
 
 def _zip(path, members: dict[str, str], date_time=(2014, 11, 21, 9, 30, 0)):
@@ -86,13 +98,13 @@ def _zip(path, members: dict[str, str], date_time=(2014, 11, 21, 9, 30, 0)):
 
 
 def _versions(course, student):
-    """The student's stored versions of transmission, oldest submission first."""
-    return course.store.versions("transmission", student)
+    """The student's stored versions of planar_2r, oldest submission first."""
+    return course.store.versions("planar_2r", student)
 
 
 def _graded(course, student) -> str:
-    """The text of the student's graded (current) version of transmission."""
-    return course.store.read_bytes(course.store.current("transmission", student)).decode()
+    """The text of the student's graded (current) version of planar_2r."""
+    return course.store.read_bytes(course.store.current("planar_2r", student)).decode()
 
 
 # ---------------------------------------------------------------------- 2. LMS names
@@ -106,10 +118,10 @@ def test_lms_names_are_read_against_the_roster_longest_id_first(tmp_path, capsys
         "jo_smith_attempt.ipynb": _nb(course, "jo_smith", "jo_smith"),   # not jo's
         "jo_attempt_2.ipynb": _nb(course, "jo", "jo"),
         # Canvas: <sortable name>_[LATE_]<user id>_<submission id>_<file>
-        "leeann_LATE_17_9001_transmission.ipynb": _nb(course, "ann", "ann"),
+        "leeann_LATE_17_9001_planar_2r.ipynb": _nb(course, "ann", "ann"),
     }
     # the members' dates are the download's, never submission times: --submitted-at says
-    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, out, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                           "--submitted-at", "2014-11-21T09:30Z",
                           _zip(tmp_path / "lms.zip", members))
     assert code == 0, err
@@ -117,9 +129,9 @@ def test_lms_names_are_read_against_the_roster_longest_id_first(tmp_path, capsys
         assert f"({student})" in _graded(course, student)
     assert "Canvas marked it LATE" in err
     # Moodle: <Full Name>_<participant id>_assignsubmission_file_/<file>
-    moodle = {"Jo Smith_555_assignsubmission_file_/transmission.ipynb":
+    moodle = {"Jo Smith_555_assignsubmission_file_/planar_2r.ipynb":
               _nb(course, "jo_smith", "moodle")}
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         "--submitted-at", "2014-11-21T09:31Z",
                         _zip(tmp_path / "moodle.zip", moodle))
     assert code == 0, err
@@ -138,18 +150,18 @@ def test_a_member_with_an_unknown_or_ambiguous_name_is_skipped_or_strict_refuses
         "zed_attempt.ipynb": "zed_attempt.ipynb: not filed: it names nobody on the roster "
                              "(zed is not on the roster)",
         # the id ab and cd's Canvas user id 12: two students, equally long
-        "ab_12_99_transmission.ipynb": "not filed: it matches ab and cd equally",
+        "ab_12_99_planar_2r.ipynb": "not filed: it matches ab and cd equally",
     }
     for name, message in cases.items():
         # unsigned: only its name can say whose it is (a release signature outranks names)
         archive = _zip(tmp_path / "bad.zip", {**good, name: unsigned(_nb(course, "s1", "x"))})
-        code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission", *at,
+        code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r", *at,
                             "--strict", archive)
         assert code == 1 and message in err and "--strict" in err and "bad.zip" in err, err
         assert {s: _versions(course, s) for s in before} == before  # not even s1's
     for name, message in cases.items():
         archive = _zip(tmp_path / "bad.zip", {**good, name: unsigned(_nb(course, "s1", "x"))})
-        code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission", *at,
+        code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r", *at,
                             archive)
         assert code == 0 and message in err and "s1: " in err, err
         assert len(_versions(course, "s1")) == 1  # the good member, stored once
@@ -157,7 +169,7 @@ def test_a_member_with_an_unknown_or_ambiguous_name_is_skipped_or_strict_refuses
     # The same names on s1's signed notebook: the signature says whose it is, and it is filed
     for name in cases:
         archive = _zip(tmp_path / "signed.zip", {name: _nb(course, "s1", name)})
-        code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission", *at,
+        code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r", *at,
                             archive)
         assert code == 0 and err.startswith("s1: stored version"), err
         assert f"({name})" in _graded(course, "s1")
@@ -169,17 +181,17 @@ def test_broken_zips_are_refused_with_one_line(tmp_path, capsys):
 
     course = _course(tmp_path, capsys)
     (tmp_path / "junk.zip").write_bytes(b"PK\x03\x04 this is no zip")
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         tmp_path / "junk.zip")
     assert code == 1 and err.strip().endswith("junk.zip: not a readable zip archive"), err
     bad = tmp_path / "crc.zip"
     with zipfile.ZipFile(bad, "w", compression=zipfile.ZIP_STORED) as zf:
-        zf.writestr("s1/transmission.ipynb", _nb(course, "s1", "crc"))
-        zf.writestr("s2/transmission.ipynb", _nb(course, "s2", "crc"))
+        zf.writestr("s1/planar_2r.ipynb", _nb(course, "s1", "crc"))
+        zf.writestr("s2/planar_2r.ipynb", _nb(course, "s2", "crc"))
     data = bytearray(bad.read_bytes())
     data[data.rindex(b"crc)") + 1] ^= 0xFF  # the second member's bytes, not its header
     bad.write_bytes(bytes(data))
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission", bad)
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r", bad)
     assert code == 1 and "a broken zip archive" in err and "nothing was stored" in err, err
     assert _versions(course, "s1") == [] and _versions(course, "s2") == []
     assert len(err.strip().splitlines()) == 1
@@ -199,7 +211,7 @@ def test_every_version_is_kept_and_the_latest_submitted_is_graded(tmp_path, caps
              "older": "2014-11-20T08:00:00Z"}
     said, printed = {}, {}
     for mark in ("first", "second", "older", "second"):
-        code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+        code, out, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                               "--student", "s1", "--submitted-at", times[mark], files[mark])
         assert code == 0, err
         said[mark], printed[mark] = err, out.strip()
@@ -219,20 +231,20 @@ def test_every_version_is_kept_and_the_latest_submitted_is_graded(tmp_path, caps
     assert {v.time_from for v in versions} == {"--submitted-at"}
     # the latest submission time is graded, not the last collect; its time is what nbgrader
     # reads (grade writes it as the rebuilt submission's timestamp.txt)
-    current = course.store.current("transmission", "s1")
+    current = course.store.current("planar_2r", "s1")
     assert current == by_mark["second"] and "(second)" in _graded(course, "s1")
-    job = grading.prepare(course, "transmission", "s1")
+    job = grading.prepare(course, "planar_2r", "s1")
     assert job.version == current
     assert job.version.submitted.strftime(STAMP_FORMAT) == "2014-11-22 10:00:00.000000 UTC"
     # The same bytes again, at a later time: stored once, and they keep their first time
-    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, out, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                           "--student", "s1", "--submitted-at", "2014-11-23T10:00:00Z",
                           files["first"])
     assert code == 0 and out.strip() == printed["first"], err
     assert f"s1: already stored version {first.id} " in err
     assert "submitted 2014-11-21T08:00:00Z" in err and "an older version" in err
     assert _versions(course, "s1") == versions
-    assert course.store.current("transmission", "s1") == current
+    assert course.store.current("planar_2r", "s1") == current
 
 
 def test_submission_times_in_the_future_or_before_the_release_are_refused(tmp_path, capsys):
@@ -242,19 +254,19 @@ def test_submission_times_in_the_future_or_before_the_release_are_refused(tmp_pa
     nb = tmp_path / "a.ipynb"
     nb.write_text(_nb(course, "s1", "a"))
     for when, message in (("2099-12-31T00:00:00Z", "is in the future"),
-                          ("2014-10-31T23:00:00Z", "is before s1's release of transmission "
+                          ("2014-10-31T23:00:00Z", "is before s1's release of planar_2r "
                                                    "(2014-11-01T00:00:00Z)")):
-        code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+        code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                             "--student", "s1", "--submitted-at", when, nb)
         assert code == 1 and message in err and "nothing was stored" in err, err
     for when in ("2099-12-31T00:00:00Z", "2014-10-31T23:00:00Z"):  # a zip's time is given
-        archive = _zip(tmp_path / "t.zip", {"s1/transmission.ipynb": _nb(course, "s1", "z"),
-                                            "s2/transmission.ipynb": _nb(course, "s2", "z")})
-        code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+        archive = _zip(tmp_path / "t.zip", {"s1/planar_2r.ipynb": _nb(course, "s1", "z"),
+                                            "s2/planar_2r.ipynb": _nb(course, "s2", "z")})
+        code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                             "--submitted-at", when, archive)
-        assert code == 1 and "t.zip:s1/transmission.ipynb: the submission time" in err, err
+        assert code == 1 and "t.zip:s1/planar_2r.ipynb: the submission time" in err, err
     assert _versions(course, "s1") == [] and _versions(course, "s2") == []
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         "--student", "s1", "--submitted-at", "2014-11-01T00:00:00Z", nb)
     assert code == 0, err  # at the release: fine
 
@@ -265,20 +277,20 @@ def test_a_classmates_signed_notebook_is_not_filed_as_theirs(tmp_path, capsys):
     course = _course(tmp_path, capsys)
     theirs = tmp_path / "s2.ipynb"
     theirs.write_text(_nb(course, "s2", "copied"))
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         "--student", "s1", "--submitted-at", "2014-11-21T00:00Z", theirs)
     assert code == 1 and "its release signature says it is s2's notebook, not s1's" in err, err
-    archive = _zip(tmp_path / "z.zip", {"s1/transmission.ipynb": _nb(course, "s2", "copied"),
-                                        "s2/transmission.ipynb": _nb(course, "s2", "own")})
-    code, out, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    archive = _zip(tmp_path / "z.zip", {"s1/planar_2r.ipynb": _nb(course, "s2", "copied"),
+                                        "s2/planar_2r.ipynb": _nb(course, "s2", "own")})
+    code, out, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                           "--submitted-at", "2014-11-21T00:00Z", archive)
     assert code == 0, err
-    assert "z.zip:s1/transmission.ipynb: not filed: its release signature says it is s2's " \
+    assert "z.zip:s1/planar_2r.ipynb: not filed: its release signature says it is s2's " \
         "notebook, but its name says s1's" in err
     assert _versions(course, "s1") == [] and "(own)" in _graded(course, "s2")
     assert out.split() == [str(course.root / _versions(course, "s2")[0].file)]
     # without its signature, the name decides (what the instructor was given is stored)
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         "--student", "s1", "--submitted-at", "2014-11-21T00:00Z",
                         _write(tmp_path / "u.ipynb", unsigned(theirs.read_text())))
     assert code == 0 and "(copied)" in _graded(course, "s1"), err
@@ -300,11 +312,11 @@ def test_a_notebook_stored_before_versions_is_kept(tmp_path, capsys):
     course = _course(tmp_path, capsys)
     for name in ("course.db", "course.db-wal", "course.db-shm"):
         (course.root / name).unlink(missing_ok=True)
-    folder = course.root / "submitted" / "s1" / "transmission"  # the first layout
+    folder = course.root / "submitted" / "s1" / "planar_2r"  # the first layout
     folder.mkdir(parents=True)
-    (folder / "transmission.ipynb").write_text(_nb(course, "s1", "legacy"))
+    (folder / "planar_2r.ipynb").write_text(_nb(course, "s1", "legacy"))
     (folder / "timestamp.txt").write_text("2014-11-19 12:00:00.000000 UTC")
-    folder = course.root / "submitted" / "s2" / "transmission"  # the second layout
+    folder = course.root / "submitted" / "s2" / "planar_2r"  # the second layout
     (folder / "versions").mkdir(parents=True)
     entries = []
     for when, mark in (("2014-11-20T08:00:00Z", "v1"), ("2014-11-19T08:00:00Z", "v0")):
@@ -313,11 +325,11 @@ def test_a_notebook_stored_before_versions_is_kept(tmp_path, capsys):
         entries.append({"file": name, "submitted_at": when, "time_from": "--submitted-at",
                         "sha256": "", "collected_at": "2014-11-22T00:00:00", "origin": "x"})
     (folder / "versions" / "index.json").write_text(json.dumps(entries))
-    (folder / "transmission.ipynb").write_text(_nb(course, "s2", "v1"))  # the graded copy
+    (folder / "planar_2r.ipynb").write_text(_nb(course, "s2", "v1"))  # the graded copy
     (folder / "timestamp.txt").write_text("2014-11-20 08:00:00.000000 UTC")
     new = tmp_path / "new.ipynb"
     new.write_text(_nb(course, "s1", "new"))
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         "--student", "s1", "--submitted-at", "2014-11-21T00:00Z", new)
     assert code == 0, err
     course = Course(course.root)
@@ -339,11 +351,11 @@ def test_submission_times_that_do_not_parse_store_nothing(tmp_path, capsys):
     nb.write_text(_nb(course, "s1", "a"))
     for value, message in (("yesterday", "is not an ISO 8601 date and time"),
                            ("2014-11-21T09:00", "has no time zone")):
-        code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+        code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                             "--student", "s1", "--submitted-at", value, nb)
         assert code == 1 and message in err and "--submitted-at" in err, err
     assert _versions(course, "s1") == []
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         "--student", "s1", nb)
     assert code == 0 and "no --submitted-at: the time of collection" in err
 
@@ -363,17 +375,17 @@ def test_zip_member_times(tmp_path, capsys):
     when, source = member_time(info, "Europe/Rome")
     assert when.isoformat() == "2014-11-22T00:00:00+00:00" and "UTC time" in source
     course = _course(tmp_path, capsys)
-    archive = _zip(tmp_path / "t.zip", {"s1/transmission.ipynb": _nb(course, "s1", "t")})
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    archive = _zip(tmp_path / "t.zip", {"s1/planar_2r.ipynb": _nb(course, "s1", "t")})
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         "--zip-timezone", "Mars/Olympus", "--submitted-at", "2014-11-21T09:00Z",
                         archive)
     assert code == 1 and "unknown time zone 'Mars/Olympus'" in err
     # issue 17: a member's date is the sender's clock (or the download's), never its time
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         "--zip-timezone", "Europe/Rome", archive)
     assert code == 1 and "the sender's clock, not submission times" in err, err
     assert "--submitted-at" in err and _versions(course, "s1") == []
-    code, _, err = _cli(capsys, "--course", course.root, "collect", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r",
                         "--zip-timezone", "Europe/Rome", "--submitted-at", "2014-11-21T09:00Z",
                         archive)
     assert code == 0 and "submitted 2014-11-21T09:00:00Z (--submitted-at)" in err, err
@@ -390,53 +402,54 @@ def test_roster_columns_are_stored_and_never_changed(tmp_path, capsys):
                       "bo": {"sis_id": "S2", "name": "Bo Ng"}}
     again = tmp_path / "again.csv"
     again.write_text("student,email\nbo,bo@uni.edu\n")  # fills an empty value: fine
-    assert _cli(capsys, "--course", course.root, "release", "transmission", "--roster",
+    assert _cli(capsys, "--course", course.root, "release", "planar_2r", "--roster",
                 again)[0] == 0
     assert json.loads((course.root / "roster.json").read_text())["bo"]["email"] == "bo@uni.edu"
     again.write_text("student,email\nann,other@uni.edu\ncy,cy@uni.edu\n")
-    code, _, err = _cli(capsys, "--course", course.root, "release", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "release", "planar_2r",
                         "--roster", again)
     assert code == 1 and "ann's email is stored as 'ann@uni.edu'" in err
-    assert course.stored_variant("transmission", "cy") is None  # refused before releasing
+    assert course.stored_variant("planar_2r", "cy") is None  # refused before releasing
     again.write_text("ann\nbo\nann\n")
-    code, _, err = _cli(capsys, "--course", course.root, "release", "transmission",
+    code, _, err = _cli(capsys, "--course", course.root, "release", "planar_2r",
                         "--roster", again)
     assert code == 1 and "again.csv:3: ann is listed twice" in err
 
 
 # ---------------------------------------------------------------------- 4. deadlines
-def test_deadlines_and_extensions_through_the_cli(tmp_path, capsys):
+def test_deadlines_and_extensions_through_the_cli(tmp_path, capsys, exercises):
     import json
 
+    other = exercises.add_other()  # a second assignment, without a due date
     course = _course(tmp_path, capsys)
     c = ("--course", course.root)
-    code, _, err = _cli(capsys, *c, "extend", "transmission", "--student", "s1", "--until",
+    code, _, err = _cli(capsys, *c, "extend", "planar_2r", "--student", "s1", "--until",
                         "2014-11-25T00:00Z")
-    assert code == 1 and "transmission has no due date" in err
-    code, out, _ = _cli(capsys, *c, "deadline", "transmission", "--due",
+    assert code == 1 and "planar_2r has no due date" in err
+    code, out, _ = _cli(capsys, *c, "deadline", "planar_2r", "--due",
                         "2014-11-21T09:00+01:00")
-    assert code == 0 and out.strip() == "transmission due 2014-11-21T08:00:00Z"
+    assert code == 0 and out.strip() == "planar_2r due 2014-11-21T08:00:00Z"
     for until, message in (("2014-11-21T08:00:00Z", "must end after the due date"),
                            ("2014-11-21T07:00Z", "must end after the due date"),
                            ("next week", "is not an ISO 8601")):
-        code, _, err = _cli(capsys, *c, "extend", "transmission", "--student", "s1",
+        code, _, err = _cli(capsys, *c, "extend", "planar_2r", "--student", "s1",
                             "--until", until)
         assert code == 1 and message in err, err
-    code, _, err = _cli(capsys, *c, "extend", "transmission", "--student", "zed", "--until",
+    code, _, err = _cli(capsys, *c, "extend", "planar_2r", "--student", "zed", "--until",
                         "2014-11-25T00:00Z")
-    assert code == 1 and "zed is not on the roster of transmission" in err
-    code, out, _ = _cli(capsys, *c, "extend", "transmission", "--student", "s1", "--until",
+    assert code == 1 and "zed is not on the roster of planar_2r" in err
+    code, out, _ = _cli(capsys, *c, "extend", "planar_2r", "--student", "s1", "--until",
                         "2014-11-21T08:00:01Z")  # one second after: allowed
     assert code == 0 and "s1 until 2014-11-21T08:00:01Z" in out
-    code, _, err = _cli(capsys, *c, "deadline", "transmission", "--due", "2014-11-22T00:00Z")
+    code, _, err = _cli(capsys, *c, "deadline", "planar_2r", "--due", "2014-11-22T00:00Z")
     assert code == 1 and "s1's extension until 2014-11-21T08:00:01Z would end before" in err
     code, out, _ = _cli(capsys, *c, "late-policy", "percent", "--per-day", "10", "--cap", "30")
     assert out.strip() == "late policy: 10% of the score off per day started, at most 30%"
     code, out, _ = _cli(capsys, *c, "assignments")
     lines = out.splitlines()
-    assert "transmission\tdue 2014-11-21T08:00:00Z" in lines
+    assert "planar_2r\tdue 2014-11-21T08:00:00Z" in lines
     assert "  s1\tuntil 2014-11-21T08:00:01Z" in lines
-    assert "puma_dh\tdue (no due date)" in lines and lines[-1].startswith("late policy: 10%")
+    assert f"{other}\tdue (no due date)" in lines and lines[-1].startswith("late policy: 10%")
     for bad, message in ((("percent", "--per-day", "0"), "--per-day and --cap must be in"),
                          (("percent", "--cap", "101"), "--per-day and --cap must be in"),
                          (("zero", "--after-days", "-1"), "--after-days must be >= 0")):
@@ -473,11 +486,29 @@ TERM_ROSTER = ("student,email,sis_id,name,lms_id\n"
                "di,di@uni.edu,S04,Di Wu,88\n")
 
 
+@pytest.fixture
+def term(_term):
+    """The graded term, its folder of exercises in use."""
+    folder, course, tmp = _term
+    with selected(folder):
+        yield course, tmp
+
+
 @pytest.fixture(scope="module")
-def term(tmp_path_factory):
-    """Four students of transmission, due 2014-11-21T09:00Z, 10 %/day (cap 30 %): ann on time
+def _term(tmp_path_factory):
+    """Four students of planar_2r, due 2014-11-21T09:00Z, 10 %/day (cap 30 %): ann on time
     (Canvas name), bo 24 h late (1 day started), cy 24 h 2 s late (2 days), di late but within
     an extension (Moodle name). Collected from one zip, graded in the sandbox."""
+    from autograder.course import Course
+
+    tmp = tmp_path_factory.mktemp("term")
+    folder = exercises_folder(tmp)
+    with selected(folder):
+        _make_term(tmp, tmp / "c")
+    return folder, Course(tmp / "c"), tmp
+
+
+def _make_term(tmp, course_dir) -> None:
     import json
     import zipfile
     from datetime import UTC, datetime
@@ -486,40 +517,36 @@ def term(tmp_path_factory):
     from autograder.course import Course
     from autograder.deadlines import iso
 
-    from .fixtures.samples import ANSWERS, fill
-
-    tmp = tmp_path_factory.mktemp("term")
-    course_dir = tmp / "c"
+    from .fixtures.samples import fill
 
     def run(*args):
         code = cli.main([str(a) for a in ("--course", course_dir, *args)])
         assert code == 0, args
 
     (tmp / "roster.csv").write_text(TERM_ROSTER)
-    run("release", "transmission", "--roster", tmp / "roster.csv")
+    run("release", "planar_2r", "--roster", tmp / "roster.csv")
     course = Course(course_dir)
-    release_at(course, "transmission", RELEASED)
-    run("deadline", "transmission", "--due", "2014-11-21T09:00:00Z")
-    run("extend", "transmission", "--student", "di", "--until", "2014-11-23T00:00:00Z")
+    release_at(course, "planar_2r", RELEASED)
+    run("deadline", "planar_2r", "--due", "2014-11-21T09:00:00Z")
+    run("extend", "planar_2r", "--student", "di", "--until", "2014-11-23T00:00:00Z")
     run("late-policy", "percent", "--per-day", "10", "--cap", "30")
-    members = {"leeann_17_9001_transmission.ipynb": ("ann", (2014, 11, 21, 8, 59, 58)),
-               "bo/transmission.ipynb": ("bo", (2014, 11, 22, 9, 0, 0)),
+    members = {"leeann_17_9001_planar_2r.ipynb": ("ann", (2014, 11, 21, 8, 59, 58)),
+               "bo/planar_2r.ipynb": ("bo", (2014, 11, 22, 9, 0, 0)),
                "cy_attempt.ipynb": ("cy", (2014, 11, 22, 9, 0, 2)),
-               "Di Wu_88_assignsubmission_file_/transmission.ipynb":
+               "Di Wu_88_assignsubmission_file_/planar_2r.ipynb":
                    ("di", (2014, 11, 22, 12, 0, 0))}
     archive = tmp / "submissions.zip"
     with zipfile.ZipFile(archive, "w") as zf:
         for name, (student, when) in members.items():
-            nb = fill(course.student_template("transmission", student), ANSWERS["transmission"])
+            nb = fill(course.student_template(A, student), HONEST)
             zf.writestr(zipfile.ZipInfo(name, date_time=when), notebooks.dumps(nb))
     # the zip's dates are the download's: the times come from the LMS's record (--times);
     # Canvas's submissions JSON, by the roster's lms_id (Canvas user id 17, ...)
     times = [{"user_id": int(lms), "submitted_at": iso(datetime(*when, tzinfo=UTC))}
              for lms, (_, when) in zip(("17", "18", "19", "88"), members.values(), strict=True)]
     (tmp / "times.json").write_text(json.dumps(times))
-    run("collect", "transmission", "--times", tmp / "times.json", archive)
-    run("grade", "transmission", "--jobs", "2")
-    return course, tmp
+    run("collect", "planar_2r", "--times", tmp / "times.json", archive)
+    run("grade", "planar_2r", "--jobs", "2")
 
 
 @pytest.mark.sandbox
@@ -530,27 +557,27 @@ def test_late_penalties_are_in_the_gradebook_the_export_and_the_feedback(term, c
 
     course, tmp = term
     with course.gradebook() as gb:
-        penalty = {s: gb.find_submission("transmission", s).late_submission_penalty
+        penalty = {s: gb.find_submission("planar_2r", s).late_submission_penalty
                    for s in ("ann", "bo", "cy", "di")}
-        assert all(gb.find_submission("transmission", s).score == 6 for s in penalty)
-    assert penalty == pytest.approx({"ann": 0.0, "bo": 0.6, "cy": 1.2, "di": 0.0})
+        assert all(gb.find_submission("planar_2r", s).score == FULL for s in penalty)
+    assert penalty == pytest.approx({"ann": 0.0, "bo": 0.5, "cy": 1.0, "di": 0.0})
     code, out, _ = _cli(capsys, "--course", course.root, "export")
     rows = {r["student"]: r for r in csv.DictReader(io.StringIO(out))}
     assert list(rows["ann"])[:7] == ["student", "assignment", "score", "max_score", "status",
                                      "late_by", "penalty"]
     assert [(rows[s]["late_by"], rows[s]["penalty"]) for s in ("ann", "bo", "cy", "di")] == \
-        [("0", "0"), ("24", "0.6"), ("24", "1.2"), ("0", "0")]
+        [("0", "0"), ("24", "0.5"), ("24", "1"), ("0", "0")]
     from autograder.registry import get
 
-    parts = get("transmission").parts
+    parts = get("planar_2r").parts
     assert [rows["bo"][p.grade_id] for p in parts] == [f"{p.points:g}" for p in parts]
-    code, out, _ = _cli(capsys, "--course", course.root, "feedback", "transmission", "--zip",
+    code, out, _ = _cli(capsys, "--course", course.root, "feedback", "planar_2r", "--zip",
                         tmp / "feedback.zip")
     assert code == 0
-    html = {s: course.feedback_path("transmission", s).read_text() for s in ("bo", "cy", "di")}
+    html = {s: course.feedback_path("planar_2r", s).read_text() for s in ("bo", "cy", "di")}
     assert "late by 1 d. Late policy: 10% of the score off per day started" in html["bo"]
-    assert "0.6 points off" in html["bo"]
-    assert "late by 1 d 2 s." in html["cy"] and "1.2 points off" in html["cy"]
+    assert "0.5 points off" in html["bo"]
+    assert "late by 1 d 2 s." in html["cy"] and "1 points off" in html["cy"]
     assert "your extension was 2014-11-23T00:00:00Z: on time" in html["di"]
 
 
@@ -563,18 +590,18 @@ def test_lms_grade_files_match_students_by_the_roster(term, capsys):
     course, tmp = term
     code, out, _ = _cli(capsys, "--course", course.root, "export", "--lms", "canvas")
     rows = list(csv.reader(io.StringIO(out)))
-    assert rows[0] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section", "transmission"]
-    assert rows[1] == ["Points Possible", "", "", "", "", "6"]
-    assert rows[2:] == [["Ann Lee", "17", "S01", "ann", "", "6"],
-                        ["Bo Ng", "18", "S02", "bo", "", "5.4"],
-                        ["Cy Po", "19", "S03", "cy", "", "4.8"],
-                        ["Di Wu", "88", "S04", "di", "", "6"]]
+    assert rows[0] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section", "planar_2r"]
+    assert rows[1] == ["Points Possible", "", "", "", "", "5"]
+    assert rows[2:] == [["Ann Lee", "17", "S01", "ann", "", "5"],
+                        ["Bo Ng", "18", "S02", "bo", "", "4.5"],
+                        ["Cy Po", "19", "S03", "cy", "", "4"],
+                        ["Di Wu", "88", "S04", "di", "", "5"]]
     target = tmp / "moodle.csv"
     code, out, _ = _cli(capsys, "--course", course.root, "export", "--lms", "moodle", "--csv",
                         target)
     rows = list(csv.reader(io.StringIO(target.read_text())))
-    assert rows[0] == ["Username", "Email address", "ID number", "Full name", "transmission"]
-    assert rows[2] == ["bo", "bo@uni.edu", "S02", "Bo Ng", "5.4"]
+    assert rows[0] == ["Username", "Email address", "ID number", "Full name", "planar_2r"]
+    assert rows[2] == ["bo", "bo@uni.edu", "S02", "Bo Ng", "4.5"]
 
 
 @pytest.mark.sandbox
@@ -585,18 +612,18 @@ def test_the_feedback_zip_has_a_folder_per_student_and_opens_offline(term, capsy
 
     course, tmp = term
     archive = tmp / "fb.zip"
-    code, _, err = _cli(capsys, "--course", course.root, "feedback", "transmission", "--zip",
+    code, _, err = _cli(capsys, "--course", course.root, "feedback", "planar_2r", "--zip",
                         tmp / "fb.txt")
     assert code == 1 and "must end in .zip" in err
-    code, out, _ = _cli(capsys, "--course", course.root, "feedback", "transmission", "--zip",
+    code, out, _ = _cli(capsys, "--course", course.root, "feedback", "planar_2r", "--zip",
                         archive)
     assert code == 0 and out.split()[-1] == str(archive)
     with zipfile.ZipFile(archive) as zf:
         names = zf.namelist()
         assert sorted({n.split("/")[0] for n in names}) == ["ann", "bo", "cy", "di"]
-        assert "bo/transmission.html" in names
-        page = zf.read("bo/transmission.html").decode()
-    assert page == course.feedback_path("transmission", "bo").read_text()
+        assert "bo/planar_2r.html" in names
+        page = zf.read("bo/planar_2r.html").decode()
+    assert page == course.feedback_path("planar_2r", "bo").read_text()
     remote = re.findall(r"""(?:src|href)\s*=\s*["']?(?:https?:)?//[^"'\s>]+""", page)
     assert not remote, remote[:5]
     assert re.search(r"@import\s+url\(\s*['\"]?(?:https?:)?//", page) is None
@@ -608,27 +635,27 @@ def test_the_feedback_zip_has_a_folder_per_student_and_opens_offline(term, capsy
 def test_a_cell_past_its_time_keeps_what_it_computed(tmp_path, capsys):
     """The last answer cell assigns its answer, then prints lines without end: the cell is
     interrupted at 10 s and its answer counts (before issue 10 the kernel was killed and the
-    replay lost it: 4 of 6). Without end, not two million lines: a fast machine printed those
+    replay lost it: 3 of 5). Without end, not two million lines: a fast machine printed those
     within the 10 s and graded the cell."""
     import json
 
     from autograder import notebooks
     from autograder.course import Course
 
-    from .fixtures.samples import ANSWERS, fill
+    from .fixtures.samples import fill
 
     course = Course(tmp_path / "c")
-    course.release("transmission", ["s1"])
-    answers = dict(ANSWERS["transmission"])
-    answers["answer_ddtheta_2_max"] += ("\nimport itertools\n"
+    course.release("planar_2r", ["s1"])
+    answers = dict(HONEST)
+    answers["answer_solutions"] += ("\nimport itertools\n"
                                         "for i in itertools.count():\n    print(i)")
     nb = tmp_path / "flood.ipynb"
-    notebooks.write(fill(course.student_template("transmission", "s1"), answers), nb)
-    assert _cli(capsys, "--course", course.root, "collect", "transmission", "--student", "s1",
+    notebooks.write(fill(course.student_template("planar_2r", "s1"), answers), nb)
+    assert _cli(capsys, "--course", course.root, "collect", "planar_2r", "--student", "s1",
                 nb)[0] == 0
-    code, out, _ = _cli(capsys, "--course", course.root, "grade", "transmission")
-    assert code == 0 and out.startswith("s1\t6/6\ttimeout (cell 10 ran past 10 s"), out
+    code, out, _ = _cli(capsys, "--course", course.root, "grade", "planar_2r")
+    assert code == 0 and out.startswith("s1\t5/5\ttimeout (cell 6 ran past 10 s"), out
     code, out, _ = _cli(capsys, "--course", course.root, "export")
-    assert ",6,6,timeout: cell 10 ran past 10 s" in out, out
-    result = json.loads(course.results_path("transmission", "s1").read_text())
-    assert [p["points"] for p in result["parts"]] == [2.0, 2.0, 2.0]
+    assert ",5,5,timeout: cell 6 ran past 10 s" in out, out
+    result = json.loads(course.results_path("planar_2r", "s1").read_text())
+    assert [p["points"] for p in result["parts"]] == [3.0, 2.0]
