@@ -2,10 +2,10 @@
 blank cell, Canvas columns and the instructor's own gradebook export, Moodle's user mapping,
 and the feedback/release zips in each LMS's bulk-upload naming.
 
-Pure and fast: no kernel, no sandbox. The course's exercises are the planar_2r fixture and, where
-two assignments are needed, a renamed copy of it (``fixtures/engine.py``): what is tested is the
-engine. A graded submission is written as ``grade`` writes it
-(its gradebook entry and its result file). The LMSs' own rules are ported into this file from
+Pure and fast: no kernel, no sandbox. The course's exercises are the planar_2r fixture and,
+where two assignments are needed, a renamed copy of it (``fixtures/engine.py``): what is
+tested is the engine. A graded submission is written as ``grade`` writes it (its gradebook
+entry and its result file). The LMSs' own rules are ported into this file from
 their source, independently of the engine's code, and the engine's files are run through them:
 
 - Canvas ``app/models/gradebook_importer.rb``: ``no_change_to_value?`` / ``no_score?`` (what a
