@@ -1,4 +1,5 @@
-"""Shared fixtures: a course graded once per test session (under pytest's tmp_path)."""
+"""Shared fixtures and helpers of the engine's tests: hand-ins, release dates, unsigned
+notebooks, the ``rng`` of each test, and the planar_2r exercise folder (``planar``)."""
 
 from __future__ import annotations
 
@@ -7,14 +8,13 @@ import zlib
 import numpy as np
 import pytest
 
-from autograder import grading, handin, notebooks
+from autograder import handin, notebooks
 from autograder.course import Course
 
 from .fixtures.engine import planar  # noqa: F401 - the engine's tests on planar_2r
-from .fixtures.samples import fill, honest, wrong
+from .fixtures.samples import fill
 from .machine import TEST_SEED  # the session's seed (shown on failure)
 
-ASSIGNMENTS = ["transmission", "puma_dh", "workspace_3r", "cartesian_ik"]
 #: An exercise folder for the copy tests, not a test package (its doctests run in
 #: test_exercise_folder.py, loaded the way the engine loads an exercise).
 collect_ignore = ["fixtures/planar_2r"]
@@ -44,42 +44,7 @@ def unsigned(text: str | bytes) -> str:
     return notebooks.dumps(nb)
 
 
-@pytest.fixture(scope="session")
-def graded_course(tmp_path_factory):
-    """honest: all right; wrong: one wrong part; untouched: the release as it came;
-    broken: invalid JSON; other: a notebook of another assignment; late: never submitted.
-
-    Graded in the sandbox: tests using this fixture are marked ``sandbox``."""
-    course = Course(tmp_path_factory.mktemp("graded") / "course")
-    for a in ASSIGNMENTS:
-        course.release(a, ["honest", "wrong", "untouched", "late"])
-    course.release("transmission", ["broken", "other"])
-    for a in ASSIGNMENTS:
-        for student, answers in (("honest", honest), ("wrong", wrong)):
-            submit(course, a, student, answers(a, course.stored_variant(a, student)))
-        handin.submit(course, a, "untouched", course.release_path(a, "untouched").read_bytes())
-    handin.submit(course, "transmission", "broken", '{"cells": [ this is not json')
-    # a classmate's signed notebook is refused at hand-in; an unsigned one gets this far
-    other = notebooks.read(course.release_path("puma_dh", "honest"))
-    del other.metadata["autograder"]
-    handin.submit(course, "transmission", "other", notebooks.dumps(other))
-    records = {a: {r.student: r for r in grading.grade(course, a, jobs=2, sandbox=True)}
-               for a in ASSIGNMENTS}
-    return course, records
-
-
-
-
 @pytest.fixture
 def rng(request) -> np.random.Generator:
     """A generator of this test's own, from the session seed and the test's id."""
     return np.random.default_rng([TEST_SEED, zlib.crc32(request.node.nodeid.encode())])
-
-
-@pytest.hookimpl(tryfirst=True)  # before -m deselects by marker
-def pytest_collection_modifyitems(config, items):
-    """Tests on the sandbox-graded course are sandbox tests, and slow ones."""
-    for item in items:
-        if "graded_course" in getattr(item, "fixturenames", ()):
-            item.add_marker(pytest.mark.sandbox)
-            item.add_marker(pytest.mark.slow)

@@ -4,29 +4,30 @@ one new Gradebook per step: the same submissions recorded both ways, in two copi
 course, compared row by row through nbgrader's API (scores, late penalties, timestamps,
 comments, the students and their submissions).
 
-Names transmission: an engine test on any exercise would do; it needs one whose checks give
-partial credit in-process (no kernel here: the answers run in this process).
+On the planar_2r fixture (``fixtures/engine.py``); no kernel: the answers run in this process.
 """
 
 from __future__ import annotations
 
 import shutil
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 from nbgrader.api import Gradebook
 
-from autograder import deadlines, grading, handin, notebooks, registry
+from autograder import deadlines, grading, handin, notebooks
 from autograder.checks.run import evaluate_exports
 from autograder.course import Course
 from autograder.execution import RunResult
 from autograder.nbgrader_ext import autograde, batch_gradebook
 
-from .fixtures.samples import fill, honest, wrong
+from .fixtures.engine import FULL, HONEST, NAME, WRONG, exercises_folder, selected
+from .fixtures.samples import fill
 
-A = "transmission"
+A = NAME
 #: A release through nbgrader and five hand-ins: seconds, so the whole module is slow.
 pytestmark = pytest.mark.slow
 STUDENTS = ["early", "honest_late", "wrong_late", "extended", "untouched"]
@@ -46,14 +47,20 @@ def _run_in_process(job: grading.Job) -> RunResult:
 
 
 @pytest.fixture(scope="module")
-def checked(tmp_path_factory) -> Path:
-    """A course with every submission checked, none recorded yet."""
-    course = Course(tmp_path_factory.mktemp("ext") / "course")
+def checked(tmp_path_factory) -> Iterator[Path]:
+    """A course with every submission handed in, none checked yet (planar_2r in use for the
+    module's tests)."""
+    root = tmp_path_factory.mktemp("ext")
+    with selected(exercises_folder(root)):
+        yield _course(root / "course")
+
+
+def _course(course_root: Path) -> Path:
+    course = Course(course_root)
     course.release(A, STUDENTS)
     deadlines.set_policy(course, deadlines.LatePolicy("percent", per_day=10, cap=50))
     for s in STUDENTS:
-        variant = course.stored_variant(A, s)
-        answers = wrong(A, variant) if s == "wrong_late" else honest(A, variant)
+        answers = WRONG if s == "wrong_late" else HONEST
         nb = course.release_path(A, s).read_bytes() if s == "untouched" else \
             notebooks.dumps(fill(course.student_template(A, s), answers))
         handin.submit(course, A, s, nb)
@@ -113,8 +120,8 @@ def test_a_batch_records_what_nbgrader_records_one_gradebook_per_step(checked, t
     assert got == expected
     # the comparison has something to compare: partial, full and late scores, a penalty
     rows = expected
-    assert rows["early"]["score"] == registry.get(A).max_score
-    assert 0 < rows["wrong_late"]["notebooks"][0]["score"] < registry.get(A).max_score
+    assert rows["early"]["score"] == FULL
+    assert 0 < rows["wrong_late"]["notebooks"][0]["score"] < FULL
     assert rows["honest_late"]["notebooks"][0]["late_penalty"] > 0
     assert rows["extended"]["notebooks"][0]["late_penalty"] is None
     assert rows["untouched"]["score"] == 0
