@@ -10,8 +10,10 @@ from autograder.course import Course
 from autograder.stress import run_in_process, stress
 from autograder.variants import make_variant
 
-from .conftest import ASSIGNMENTS
 from .fixtures.samples import fill, honest
+
+#: Every exercise of exercises/ (the stress test is of each exercise's own variants and key).
+ASSIGNMENTS = registry.names()
 
 
 @pytest.mark.sandbox
