@@ -7,7 +7,10 @@
 2. 300 students hand in within 2 minutes while grading runs: every hand-in acknowledged, the
    acknowledgement's median / p99 / max (target p99 <= 1 s), the queue's grading rate against
    ``grade --jobs 2`` on the same notebooks (target >= 90 %), and the server's memory (RSS of
-   the process and its children) through the run.
+   the process and its children) through the run. When the queue keeps pace with the
+   hand-ins, their own rate bounds the grading rate, so:
+3. ``--backlog`` hand-ins at once (60): the rate at which a queue that never waits is graded,
+   against ``grade --jobs 2`` (target >= 90 %).
 
 ``python -m autograder.server.tests.bench_server [--students N] [--window S]``.
 """
@@ -116,6 +119,7 @@ def idle_latency(server: Server, course: Course, student: str, data: bytes) -> f
 def burst(server: Server, course: Course, students: list[str], data: dict[str, bytes],
           window: float) -> dict:
     tokens = {s: student_token(course.store, course.seed, s) for s in students}
+    before = course.store.query("SELECT COALESCE(MAX(id), 0) AS n FROM results")[0]["n"]
     acks: list[float] = []
     statuses: list[int] = []
     ids: dict[str, int] = {}
@@ -150,7 +154,7 @@ def burst(server: Server, course: Course, students: list[str], data: dict[str, b
     drained = time.perf_counter() - start
     done.set()
     graded = course.store.query("SELECT MIN(graded_at) AS a, MAX(graded_at) AS b, COUNT(*) "
-                                "AS n FROM results")[0]
+                                "AS n FROM results WHERE id > ?", (before,))[0]
     return {"acks": acks, "statuses": statuses, "acked": acked, "drained": drained,
             "rss": rss, "graded": graded["n"], "first": graded["a"], "last": graded["b"]}
 
@@ -166,6 +170,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--students", type=int, default=300)
     p.add_argument("--window", type=float, default=120.0)
     p.add_argument("--baseline", type=int, default=40)
+    p.add_argument("--backlog", type=int, default=60,
+                   help="hand-ins at once after the burst, to time a queue that never waits")
     args = p.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="bench-server-") as tmp:
         tmp = Path(tmp)
@@ -174,12 +180,14 @@ def main(argv: list[str] | None = None) -> int:
               f"({1 / rate:.2f} s each) over {args.baseline}", flush=True)
         course = Course(tmp / "course")
         students = [f"s{i:03d}" for i in range(args.students)]
+        backlog = [f"q{i:03d}" for i in range(args.backlog)]
         started = time.perf_counter()
-        course.release(A, ["idle", *students])
-        print(f"release of {args.students + 1} students: {time.perf_counter() - started:.1f} s",
+        course.release(A, ["idle", *students, *backlog])
+        took = time.perf_counter() - started
+        print(f"release of {args.students + args.backlog + 1} students: {took:.1f} s",
               flush=True)
         set_policy(course, A, Policy("full", "full"))
-        data = _notebooks(course, ["idle", *students])
+        data = _notebooks(course, ["idle", *students, *backlog])
         server = Server(course, free_port())
         try:
             print(f"server memory at start: {server.rss_mb():.0f} MB", flush=True)
@@ -190,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
             # are made when first opened, as a real term's would be.
             set_policy(course, A, Policy("hints", "full"))
             out = burst(server, course, students, data, args.window)
+            queued = burst(server, course, backlog, data, 0.0) if backlog else None
             split = course.store.query(
                 "SELECT AVG(json_extract(result, '$.seconds')) AS run, "
                 "AVG(json_extract(result, '$.record_seconds')) AS rec FROM results")[0]
@@ -204,8 +213,16 @@ def main(argv: list[str] | None = None) -> int:
           f"(all in {out['acked']:.1f} s); acknowledgement median "
           f"{statistics.median(acks) * 1000:.0f} ms, p99 {p99 * 1000:.0f} ms, max "
           f"{acks[-1] * 1000:.0f} ms (target p99 <= 1000 ms)")
+    kept_pace = out["drained"] - out["acked"] < 5.0
     print(f"queue drained {out['drained']:.1f} s after the first hand-in; grading rate "
-          f"{served:.2f}/s = {100 * served / rate:.0f} % of grade --jobs 2 (target >= 90 %)")
+          f"{served:.2f}/s = {100 * served / rate:.0f} % of grade --jobs 2"
+          + (" (the queue kept pace: the hand-ins' own rate bounds this one)" if kept_pace
+             else " (target >= 90 %)"))
+    if queued is not None:
+        busy = _seconds(queued["first"], queued["last"])
+        drain = (queued["graded"] - 1) / busy if busy > 0 else float("nan")
+        print(f"backlog of {args.backlog} hand-ins at once: graded at {drain:.2f}/s = "
+              f"{100 * drain / rate:.0f} % of grade --jobs 2 (target >= 90 %)")
     print(f"per hand-in: sandboxed run {split['run']:.2f} s, recording in the gradebook "
           f"{split['rec']:.2f} s (averages)")
     rss = out["rss"]
