@@ -255,7 +255,13 @@ class Lateness:
     policy: LatePolicy
 
     def sentence(self) -> str:
-        """What the feedback says about the submission time."""
+        """What the feedback says about the submission time.
+
+        >>> late = Lateness(parse_time("2014-11-21T09:00:00Z"), parse_time("2014-11-21T08:00:00Z"),
+        ...                 False, 3600.0, 1.0, LatePolicy("percent", per_day=10, cap=50))
+        >>> late.sentence()[-42:]
+        'per day started, at most 50%; 1 point off.'
+        """
         text = f"Submitted {iso(self.submitted)}"
         if self.deadline is None:
             return text + " (no due date)."
@@ -264,7 +270,8 @@ class Lateness:
         if self.seconds_late <= 0:
             return text + "on time."
         text += f"late by {duration(self.seconds_late)}. Late policy: {self.policy.describe()}"
-        return text + f"; {self.penalty:g} points off."
+        unit = "point" if self.penalty == 1 else "points"
+        return text + f"; {self.penalty:g} {unit} off."
 
 
 def lateness(root: Path, assignment: str, student: str, score: float,

@@ -577,7 +577,7 @@ def test_late_penalties_are_in_the_gradebook_the_export_and_the_feedback(term, c
     html = {s: course.feedback_path("planar_2r", s).read_text() for s in ("bo", "cy", "di")}
     assert "late by 1 d. Late policy: 10% of the score off per day started" in html["bo"]
     assert "0.5 points off" in html["bo"]
-    assert "late by 1 d 2 s." in html["cy"] and "1 points off" in html["cy"]
+    assert "late by 1 d 2 s." in html["cy"] and "; 1 point off." in html["cy"]
     assert "your extension was 2014-11-23T00:00:00Z: on time" in html["di"]
 
 
