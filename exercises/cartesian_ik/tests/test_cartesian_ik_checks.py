@@ -4,10 +4,14 @@ of failure it is; each declared slip gets its sentence; grammar of the counts.""
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 
-from autograder import registry
+from autograder import checks, registry
 from autograder.tests.fixtures.samples import honest, load_samples, wrong
+from autograder.variants import exam_variant
 
 EXERCISE = registry.get("cartesian_ik")
 CHECKS = EXERCISE.checks_module
@@ -85,3 +89,53 @@ def test_the_samples_wrong_answer_and_its_hint(graded):
     result = graded("cartesian_ik", wrong("cartesian_ik"))
     assert result.parts["test_solutions"].points == 0
     assert SENTENCES[0] in result.parts["test_solutions"].hint
+
+
+# Moved from autograder/tests/test_checks.py (issue 19): graded through the checks
+# with the plan's probes drawn from the test's own rng.
+def _grade(variant, exported, errors=None, *, rng):
+    """The parts' results; ``rng`` (the test's own, from TEST_SEED) draws the plan's probes."""
+    plan = checks.plan(variant, rng)
+    return {r.grade_id: r for r in checks.grade(variant, exported, errors or {}, plan.private)}
+
+
+def test_ik_sets_modulo_two_pi_any_order(rng):
+    same_set = registry.get("cartesian_ik").checks_module.same_set
+
+    a = [[1, 2, 3, math.pi, 3 * math.pi / 4, math.pi / 4], [1, 2, 3, 0, -3 * math.pi / 4, 0.5]]
+    b = [[1, 2, 3, 0, 5 * math.pi / 4, 0.5 + 2 * math.pi], [1, 2, 3, -math.pi, 3 * math.pi / 4,
+                                                           math.pi / 4]]
+    assert same_set(b, a, 1e-9)
+    assert not same_set(b[:1], a, 1e-9) and not same_set(b + b[:1], a, 1e-9)
+    v = exam_variant("cartesian_ik")
+    sols = v.answers["solutions"]
+    typed = [[round(x, 4) for x in s] for s in reversed(sols)]
+    got = _grade(v, {"solutions": typed}, rng=rng)
+    assert got["test_solutions"].points == 4.0
+    got = _grade(v, {"solutions": typed + [[0, 0, 0, 0, 0, 0]]}, rng=rng)
+    assert got["test_solutions"].points == 3.0
+
+
+def _honest_ik():
+    """The HONEST sample's ``ik``, run here (it needs only numpy and math)."""
+    scope = {"np": np}
+    exec(honest("cartesian_ik")["answer_ik"], scope)  # noqa: S102 - our own sample answer
+    return scope["ik"]
+
+
+def test_an_empty_solution_list_at_a_singular_pose_earns_nothing(rng):
+    v = exam_variant("cartesian_ik")
+    private = checks.plan(v, rng).private
+    ik = _honest_ik()
+    right = [[[float(x) for x in s] for s in ik(c["p"], c["R"], c["d_tcp"])]
+             for c in private["singular"]]
+    assert len(right) == 2 and all(right)
+
+    def points(got: list) -> float:
+        results = checks.grade(v, {**v.answers, "ik_singular": got}, {}, private)
+        return next(r for r in results if r.grade_id == "test_ik_singular").points
+
+    assert points(right) == 3.0
+    assert points([right[0], []]) == 1.5  # "no solution" at q5 = pi: that pose is wrong
+    assert points([[], right[1]]) == 1.5
+    assert points([[], []]) == 0.0

@@ -3,11 +3,16 @@
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 
-from autograder import registry
+from autograder import checks, registry
+from autograder.checks.expressions import BadExpression, evaluate
+from autograder.protocol import Variant
 from autograder.tests.fixtures.samples import honest, load_samples, wrong
-from autograder.variants import make_variant
+from autograder.variants import exam_variant, make_variant
 
 EXERCISE = registry.get("puma_dh")
 CHECKS = EXERCISE.checks_module
@@ -118,3 +123,115 @@ def test_a_wrong_q_after_a_theta_offset_is_told_the_value_for_that_theta(graded,
             assert f"q2 = {q2:.4g} (for your theta2 = q2 - pi/2: {theirs:.4g})" in got.message
             assert f"q2 = {q2:.4g} (wrong even for your theta2 = q2 - pi/2)" in got.hint
             assert f"{theirs:.4g}" not in got.hint and not leaked(result)
+
+
+# Moved from autograder/tests/test_checks.py (issue 19): graded through the checks
+# with the plan's probes drawn from the test's own rng.
+def _grade(variant, exported, errors=None, *, rng):
+    """The parts' results; ``rng`` (the test's own, from TEST_SEED) draws the plan's probes."""
+    plan = checks.plan(variant, rng)
+    return {r.grade_id: r for r in checks.grade(variant, exported, errors or {}, plan.private)}
+
+
+REFERENCE_DH = [["-pi/2", "0", "0", "q1"], ["0", "A", "D", "q2"], ["-pi/2", "E", "0", "q3"],
+                ["-pi/2", "0", "B", "q4"], ["pi/2", "0", "0", "q5"], ["0", "0", "C", "q6"]]
+
+
+def test_dh_by_meaning_not_by_string(rng):
+    v = exam_variant("puma_dh")
+    same = [["3*pi/2", "0", "0.0", "q1 + 0"], ["0", "A", "D", "q2 + 2*pi"],
+            ["-pi/2", "E", "0", "q3"], ["-pi/2", "0", "B", "q4 - 2*pi"],
+            ["pi/2", "0", "0", "q5"], ["2*pi", "0", "C", "q6"]]
+    got = _grade(v, {"dh": same, "q": v.params["q_shown"]}, rng=rng)
+    assert got["test_dh"].points == 3.0 and got["test_q"].points == 1.5
+    wrong = [row[:] for row in REFERENCE_DH]
+    wrong[2][1], wrong[3][2] = "-E", "A"  # two wrong rows: 1.0 point lost, exactly
+    got = _grade(v, {"dh": wrong, "q": v.params["q_shown"]}, rng=rng)
+    assert got["test_dh"].points == 2.0
+    assert "row 3" in got["test_dh"].message and "row 4" in got["test_dh"].message
+
+
+def test_dh_offsets_move_q_and_bad_entries_are_safe(rng):
+    v = exam_variant("puma_dh")
+    shifted = [row[:] for row in REFERENCE_DH]
+    shifted[1][3] = "q2 - pi/2"  # the same frames, if q2 is pi/2 larger
+    q = list(v.params["q_shown"])
+    q[1] += math.pi / 2
+    got = _grade(v, {"dh": shifted, "q": q}, rng=rng)
+    assert got["test_dh"].points == 3.0 and got["test_q"].points == 1.5
+    got = _grade(v, {"dh": REFERENCE_DH, "q": q}, rng=rng)
+    assert got["test_q"].points == 1.25 and "q2" in got["test_q"].message
+    evil = [row[:] for row in REFERENCE_DH]
+    evil[0][0] = "__import__('os').system('true')"
+    assert _grade(v, {"dh": evil, "q": q}, rng=rng)["test_dh"].points == 2.5
+    with pytest.raises(BadExpression):
+        evaluate("9**9**9", {"pi": math.pi})
+
+
+def _puma_variants(planted: bool, count: int = 3) -> list[Variant]:
+    found = []
+    for i in range(200):
+        v = make_variant("verdict-test", "puma_dh", f"s{i}")
+        if (not v.answers["dh_ok"]) is planted:
+            found.append(v)
+        if len(found) == count:
+            return found
+    raise AssertionError("the draw gives too few drawings of this kind")
+
+
+@pytest.mark.parametrize("planted", [False, True], ids=["correct drawing", "planted error"])
+def test_an_honest_verdict_earns_its_points_on_both_kinds_of_drawing(planted, rng):
+    for v in _puma_variants(planted):
+        error = v.answers["dh_error"]
+        honest_verdict = {"dh_ok": not planted, "dh_error": error}
+        assert _grade(v, honest_verdict, rng=rng)["test_verdict"].points == 1.5
+        assert _grade(v, {"dh_ok": planted, "dh_error": None}, rng=rng)[
+            "test_verdict"].points == 0.0
+        if planted:  # the right verdict with a wrong frame or a wrong rule earns nothing
+            other_rule = next(r for r in ("z_not_joint_axis", "x_not_common_normal",
+                                          "origin_off") if r != error[1])
+            for named in ([error[0] + 1, error[1]], [error[0], other_rule]):
+                got = _grade(v, {"dh_ok": False, "dh_error": named}, rng=rng)["test_verdict"]
+                assert got.points == 0.0 and repr(error[1]) in got.message
+
+
+def test_a_planted_drawing_is_a_plausible_puma_drawing():
+    """Only the named rule is broken: every frame orthonormal and on the robot (within the
+    planted amount of the correct frame), and only one frame differs from the correct one."""
+    from solutions import dh_frames
+
+    module = registry.get("puma_dh").module
+    for v in _puma_variants(True, count=8):
+        shown = [np.asarray(T) for T in v.params["frames_shown"]]
+        q = v.params["q_shown"]
+        # the drawing's own correct frames (its choices), of which one was spoiled
+        correct = module.choices.drawn_frames(q, module.choices.choices_of(shown, q))
+        moved = [i for i, (a, b) in enumerate(zip(shown, correct, strict=True))
+                 if not np.allclose(a, b, atol=1e-8)]
+        assert moved == [v.answers["dh_error"][0]]
+        for T in shown:
+            assert np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-8)
+            assert np.isclose(np.linalg.det(T[:3, :3]), 1.0)
+        i = moved[0]
+        assert np.linalg.norm(shown[i][:3, 3] - correct[i][:3, 3]) <= max(
+            dh_frames.PLANT_AMOUNTS["origin_off"], 1e-9) + 1e-9
+        axes = module.drawing.joint_axes(v.params["q_shown"])
+        assert dh_frames.judge_drawing(correct, axes).ok
+
+
+@pytest.mark.parametrize("theta", ["2*q2", "-q2", "0", "q2*q2", "q2 + q2/2"])
+def test_a_dh_theta_that_is_not_q_plus_a_constant_is_wrong(theta, rng):
+    """Any theta entry gives the reference transform *at the angle it produces*; only its
+    being q_i plus a constant makes it the same joint (``q2 - pi/2`` is, ``2*q2`` is not)."""
+    v = exam_variant("puma_dh")
+    private = checks.plan(v, rng).private
+    check_row = registry.get("puma_dh").checks_module.check_row
+    assert check_row(2, ["0", "A", "D", "q2 - pi/2"], REFERENCE_DH[1], private) is None
+    assert check_row(2, ["0", "A", "D", theta], REFERENCE_DH[1], private) == \
+        "theta must be q2 plus a constant"
+    table = [row[:] for row in REFERENCE_DH]
+    table[1][3] = theta
+    got = _grade(v, {"dh": table, "q": v.params["q_shown"]}, rng=rng)["test_dh"]
+    # -q2 is named as a joint turning the wrong way, q2*q2 and 2*q2 as not q2 plus a constant
+    assert got.points == 2.5 and "row 2 is wrong: theta" in got.message
+    assert "q2 plus a constant" in got.message and "q2 plus a constant" in got.hint

@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import pytest
 
-from autograder import registry
+from autograder import checks, registry
 from autograder.settings import REL_TOL
 from autograder.tests.fixtures.samples import carried, honest, load_samples
+from autograder.variants import exam_variant
 
 CHECKS = registry.get("transmission").checks_module
 SAMPLES = load_samples(registry.get("transmission").folder)
@@ -70,3 +71,31 @@ def test_a_slip_is_matched_within_the_right_answers_tolerance(factor, named, gra
     answers = {**honest("transmission"), "answer_J_2": f"J_2 = J_m * n_r * {factor!r}"}
     got = graded("transmission", answers).parts["test_J_2"]
     assert (SENTENCES[2] in got.hint) is named and got.points == 0
+
+
+# Moved from autograder/tests/test_checks.py (issue 19): graded through the checks
+# with the plan's probes drawn from the test's own rng.
+def _grade(variant, exported, errors=None, *, rng):
+    """The parts' results; ``rng`` (the test's own, from TEST_SEED) draws the plan's probes."""
+    plan = checks.plan(variant, rng)
+    return {r.grade_id: r for r in checks.grade(variant, exported, errors or {}, plan.private)}
+
+
+@pytest.mark.parametrize("values", [(107.38, 2.3061, 6.9845), (107.4153, 2.3076, 6.9823)])
+def test_transmission_accepts_the_exams_rounding(values, rng):
+    got = _grade(exam_variant("transmission"), dict(zip(
+        ["n_r", "J_2", "ddtheta_2_max"], values, strict=True)), rng=rng)
+    assert [r.points for r in got.values()] == [2.0, 2.0, 2.0]
+
+
+def test_transmission_wrong_and_follow_through(rng):
+    got = _grade(exam_variant("transmission"), {"n_r": 98.7, "J_2": 2e-4 * 98.7**2,
+                                                "ddtheta_2_max": 0.3 / (2 * 2e-4 * 98.7)},
+                 rng=rng)
+    assert got["test_n_r"].points == 0 and "expected 107.42" in got["test_n_r"].message
+    assert got["test_J_2"].points == 2 and "follow-through" in got["test_J_2"].message
+    assert got["test_ddtheta_2_max"].points == 2
+    got = _grade(exam_variant("transmission"), {"n_r": 107.4, "J_2": "2.3"},
+                 {"ddtheta_2_max": "NameError: name 'ddtheta_2_max' is not defined"}, rng=rng)
+    assert got["test_J_2"].points == 0 and "should be a number" in got["test_J_2"].message
+    assert "NameError" in got["test_ddtheta_2_max"].message

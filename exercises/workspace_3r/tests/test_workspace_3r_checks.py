@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from autograder import registry
+from autograder import checks, registry
 from autograder.protocol import Variant
 from autograder.tests.fixtures.samples import honest, load_samples
 
@@ -52,3 +52,46 @@ def test_a_wrong_reachable_is_hinted_with_counts_only(graded, leaked):
     got = result.parts["test_reachable"]
     assert got.points < got.max_points and got.hint == got.message and "hidden" in got.hint
     assert not leaked(result)
+
+
+# Moved from autograder/tests/test_checks.py (issue 19): graded through the checks
+# with the plan's probes drawn from the test's own rng.
+def _grade(variant, exported, errors=None, *, rng):
+    """The parts' results; ``rng`` (the test's own, from TEST_SEED) draws the plan's probes."""
+    plan = checks.plan(variant, rng)
+    return {r.grade_id: r for r in checks.grade(variant, exported, errors or {}, plan.private)}
+
+
+def _workspace_variant(lengths: list[float]) -> Variant:
+    module = registry.get("workspace_3r").module
+    return Variant("workspace_3r", "edge-test", module.VERSION, {"l": lengths},
+                   module.key({"l": lengths}))
+
+
+@pytest.mark.parametrize("lengths", [[1.0, 0.4, 0.3], [0.5, 0.4, 0.3]], ids=["hole", "disc"])
+def test_reachable_earns_a_share_per_boundary_ring(lengths, rng):
+    """``reachable`` is judged ring by ring: all right near the outer boundary and wrong near
+    the inner one (on every point, or on one) earns the outer ring's half, never all or
+    nothing."""
+    v = _workspace_variant(lengths)
+    private = checks.plan(v, rng).private
+    expected, n = private["expected"], private["n_outer"]
+    outer, inner = expected[:n], expected[n:]
+    assert set(outer) == {True, False}  # both sides of the outer ring
+
+    def points(got: list[bool]) -> float:
+        results = checks.grade(v, {**v.answers, "reachable": got}, {}, private)
+        return next(r for r in results if r.grade_id == "test_reachable").points
+
+    def one_wrong(ring: list[bool]) -> list[bool]:
+        i = int(rng.integers(len(ring)))
+        return ring[:i] + [not ring[i]] + ring[i + 1:]
+
+    assert points(outer + inner) == 2.0
+    assert points(outer + [not e for e in inner]) == 1.0
+    if v.answers["hole"]:  # "r <= R_out": the hole forgotten, right up to the outer circle
+        assert points(outer + [True] * len(inner)) == 1.0
+    assert points(outer + one_wrong(inner)) == 1.0
+    assert points(one_wrong(outer) + inner) == 1.0
+    assert points(one_wrong(outer) + one_wrong(inner)) == 0.0
+    assert points([not e for e in expected]) == 0.0
