@@ -11,6 +11,9 @@ archive);
 ``export --lms canvas``.
 
 ``python -m autograder.tests.bench_term [--students N] [--exercise NAME] [--jobs J]``
+
+Names transmission (the default ``--exercise``) because the figures are a real course's: its
+grading and its feedback drawings cost what a term's do, and planar_2r draws nothing.
 """
 
 from __future__ import annotations

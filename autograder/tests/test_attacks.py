@@ -8,6 +8,10 @@ it: see :func:`test_hand_in_refuses_what_grade_never_sees`), so grade meets it a
 course's old files.
 Each attack must earn exactly the points of the honest part of its notebook (at most that when
 a crash may also cost the parts after it), and parts answered before a crash keep their points.
+
+Names transmission and puma_dh because the attacks of :mod:`autograder.tests.fixtures.attacks`
+are aimed at those exercises' released notebooks (the bystander and the intruder hand in
+transmission; the wrong-assignment notebook is puma_dh's).
 """
 
 from __future__ import annotations

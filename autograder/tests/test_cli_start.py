@@ -4,6 +4,9 @@ Each runs in a fresh interpreter under ``-X importtime``, which names every modu
 a top-level ``import numpy`` (or nbformat, nbgrader, the solvers, an exercise's code...) on
 their path fails here. The times themselves are printed by ``make bench-cli``
 (:mod:`autograder.tests.bench_cli`), not asserted: they depend on the machine.
+
+Names transmission because the heavy side must load an exercise that imports the solvers
+(``solutions``), as the real exercises do and planar_2r does not.
 """
 
 from __future__ import annotations

@@ -1,4 +1,8 @@
-"""The printable exam sheet and the site's practice notebooks."""
+"""The printable exam sheet and the site's practice notebooks.
+
+Names transmission because the printable sheet is the real exam's: its key and its data are that
+exercise's numbers.
+"""
 
 from __future__ import annotations
 

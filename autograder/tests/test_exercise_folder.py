@@ -3,6 +3,9 @@ lists, releases, grades, exports and gives feedback for it with no other edit.
 
 Everything runs through the command line in a temporary copy of the repository, so the engine
 that grades is the copy's own (``python -m autograder`` from the copy's root).
+
+Names transmission because a copy of a real exercise's folder is the new exercise (the README's
+``cp -r``), and the four real ones because the listing and the exam sheet show them beside it.
 """
 
 from __future__ import annotations

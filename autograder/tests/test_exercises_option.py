@@ -4,6 +4,10 @@ command says so in one sentence.
 
 The copy holds ``autograder/`` and ``solutions/`` only (what ``pip install`` ships), in a temp
 folder, and runs with its cwd elsewhere, so nothing of the checkout is found by accident.
+
+Names the four real exercises because the folder found through ``--exercises`` or
+``$AUTOGRADER_EXERCISES`` is the shipped ``exercises/``: its names are listed, puma_dh is copied
+alone, transmission is released and graded from it.
 """
 
 from __future__ import annotations

@@ -1,5 +1,9 @@
 """Feedback that draws the student's own answer (the exercises' ``feedback_drawings`` hooks and
-their recording by ``RecordChecks``)."""
+their recording by ``RecordChecks``).
+
+Names each real exercise because the drawings are the exercises' own ``feedback_drawings``
+hooks: each test draws one exercise's answer with its hook (planar_2r has none).
+"""
 
 from __future__ import annotations
 

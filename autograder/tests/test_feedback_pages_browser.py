@@ -6,6 +6,10 @@ due date (the policy's default level, ``hints``) and after it (``full``); each t
 the page's own DOM. The measures are checked on pages made to fail (a corrupted or blank
 image, a blank scene, the drawing stripped, an honest student's page, a planted accessibility
 violation, a page without its viewport tag or with a wide block), so a pass means something.
+
+Names the four real exercises because what a student sees on each page is drawn by that
+exercise's own feedback hook (puma_dh's scene, cartesian_ik's solution posed, the plots), which
+planar_2r does not have.
 """
 
 from __future__ import annotations

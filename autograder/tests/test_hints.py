@@ -1,6 +1,10 @@
 """Every exercise's samples graded in-process on several variants: every part short of full
 points has a hint, a full part none, and no hint holds a number of the key or of the private
-plan (fmt()'s 5 digits, 3 or 4 significant digits: see fixtures.in_process.numbers_leaked)."""
+plan (fmt()'s 5 digits, 3 or 4 significant digits: see fixtures.in_process.numbers_leaked).
+
+Names transmission and workspace_3r because it grades every exercise of ``registry.names()`` and
+those two declare their slips in their own shapes (workspace_3r's on an arm of its own).
+"""
 
 from __future__ import annotations
 

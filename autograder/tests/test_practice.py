@@ -3,6 +3,9 @@
 Every practice set on the site is executed in a kernel where nothing of this repository can be
 imported, with right, wrong and no answers; its self-check must say right and wrong where the
 grader does, with the same points per part as the sandboxed grader given the same plan.
+
+Names the real exercises and their solvers because the practice sets are theirs: the site's sets
+(``book/practice``) and a bundle must carry an exercise's checks and none of its solvers.
 """
 
 from __future__ import annotations

@@ -4,7 +4,12 @@ classmate's numbers is listed against that classmate alone, with how unlikely th
 
 The results are written as ``grade`` writes them (``Result.to_json`` in the results file),
 their values the students' own keys (honest) or another's (the copier): the report reads
-nothing else, so no kernel is needed."""
+nothing else, so no kernel is needed.
+
+Names workspace_3r because its key holds a True/False verdict (hole) and radii on a 5 cm grid,
+which a class shares by chance and planar_2r's key has not; transmission is the key of three
+real numbers beside it.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,10 @@
 """`stress` over 50 variants per assignment: the solution earns full marks and the untouched
-release 0 on each (fast path for all 50, the full nbgrader path for one)."""
+release 0 on each (fast path for all 50, the full nbgrader path for one).
+
+Names transmission because ``stress`` is run on each real exercise's variants
+(``registry.names()``) and a broken reference is made in transmission's one comparison
+(``_same``).
+"""
 
 from __future__ import annotations
 

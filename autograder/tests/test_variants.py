@@ -1,4 +1,8 @@
-"""Variants: deterministic, stored at release, well-conditioned, rounded before the key."""
+"""Variants: deterministic, stored at release, well-conditioned, rounded before the key.
+
+Names the real exercises because what is tested is their own draws: the exam's numbers,
+well-conditioned parameters and inputs rounded before their solvers compute the key.
+"""
 
 from __future__ import annotations
 

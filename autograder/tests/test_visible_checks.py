@@ -1,7 +1,11 @@
 """The checks students run: every released and practice notebook executed with its visible
 checks, honest answers (plain Python and numpy) pass them and earn full marks from the grader,
 an untouched notebook fails each with "not answered yet", and the visible checks and the
-grader's exports accept exactly the same types."""
+grader's exports accept exactly the same types.
+
+Names transmission and puma_dh because the visible checks are written in each real exercise's
+notebook: their types are compared with that exercise's own exports (n_r, q).
+"""
 
 from __future__ import annotations
 

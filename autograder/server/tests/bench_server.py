@@ -13,6 +13,9 @@
    against ``grade --jobs 2`` (target >= 90 %).
 
 ``python -m autograder.server.tests.bench_server [--students N] [--window S]``.
+
+Names transmission because its figures are the ones the README states for a course: the queue's
+rate against ``grade --jobs 2`` on a real exercise's notebooks.
 """
 
 from __future__ import annotations

@@ -8,6 +8,10 @@ a few seconds once), so a test that changes state gets a course of its own for m
 Every refusal is checked three ways: the status code, the sentence shown (the page's
 ``<p class="problem">`` or the API's ``{"error": ...}``), and that nothing was stored
 (:func:`stored`: the store's versions, its job queue and the files under ``submitted/``).
+
+Names puma_dh because it is the exercise that writes a release file beside each notebook (its
+scene, ``configuration.html``), which the server's files route serves; transmission is the other
+assignment, first in exam order though released second.
 """
 
 from __future__ import annotations
