@@ -1,6 +1,7 @@
 """The IK checks on its samples, in-process: a failing hidden pose is shown in the message
 (with the expected solutions and what ik returned), never in the hint, which says what kind
-of failure it is; each declared slip gets its sentence; grammar of the counts."""
+of failure it is; each declared slip gets its sentence; grammar of the counts; then sets modulo
+2*pi in any order and an empty list at a singular pose."""
 
 from __future__ import annotations
 
@@ -91,8 +92,8 @@ def test_the_samples_wrong_answer_and_its_hint(graded):
     assert SENTENCES[0] in result.parts["test_solutions"].hint
 
 
-# Moved from autograder/tests/test_checks.py (issue 19): graded through the checks
-# with the plan's probes drawn from the test's own rng.
+# The checks on chosen solutions (not the samples): sets modulo 2*pi in any order, and an empty
+# list at a singular pose.
 def _grade(variant, exported, errors=None, *, rng):
     """The parts' results; ``rng`` (the test's own, from TEST_SEED) draws the plan's probes."""
     plan = checks.plan(variant, rng)

@@ -1,9 +1,8 @@
 """puma_dh is fair and leak-free (issue 21): an honest reader of any drawing earns full marks,
 the table is each student's own, and no released file tells the answer.
 
-The exercise's tests live here, not in ``exercises/puma_dh/tests/``: pytest's testpaths do not
-reach the exercise folders (see test_checks.py). The honest answers come from the samples'
-own reading of the drawing (``exercises/puma_dh/tests/samples.py``), never from the key.
+The honest answers come from the samples' own reading of the drawing
+(``exercises/puma_dh/tests/samples.py``), never from the key.
 """
 
 from __future__ import annotations

@@ -1,5 +1,7 @@
 """The Puma DH checks on its samples, in-process: a wrong row names its wrong entries and how
-(the message the key's entries too, the hint not); each declared slip gets its sentence."""
+(the message the key's entries too, the hint not); each declared slip gets its sentence;
+then the checks on chosen tables and verdicts: DH by meaning, theta offsets, theta that is not q
+plus a constant, the verdict on correct and planted drawings."""
 
 from __future__ import annotations
 
@@ -125,8 +127,9 @@ def test_a_wrong_q_after_a_theta_offset_is_told_the_value_for_that_theta(graded,
             assert f"{theirs:.4g}" not in got.hint and not leaked(result)
 
 
-# Moved from autograder/tests/test_checks.py (issue 19): graded through the checks
-# with the plan's probes drawn from the test's own rng.
+# The checks on chosen tables and verdicts (not the samples): a DH table judged by its frames,
+# theta offsets moving q, a theta that is not q plus a constant, the verdict on both kinds of
+# drawing, a planted drawing that breaks only its rule.
 def _grade(variant, exported, errors=None, *, rng):
     """The parts' results; ``rng`` (the test's own, from TEST_SEED) draws the plan's probes."""
     plan = checks.plan(variant, rng)

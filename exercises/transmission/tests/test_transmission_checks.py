@@ -1,6 +1,7 @@
 """The transmission's checks on its samples, in-process: each declared slip gets its sentence
 (message and hint), an honest answer none, and a wrong b) after a wrong a) is told the value
-expected for the student's own n_r (the hint: only that it is wrong even for it)."""
+expected for the student's own n_r (the hint: only that it is wrong even for it); then the
+checks on chosen answers: the exam's rounding, follow-through of a wrong n_r."""
 
 from __future__ import annotations
 
@@ -73,8 +74,8 @@ def test_a_slip_is_matched_within_the_right_answers_tolerance(factor, named, gra
     assert (SENTENCES[2] in got.hint) is named and got.points == 0
 
 
-# Moved from autograder/tests/test_checks.py (issue 19): graded through the checks
-# with the plan's probes drawn from the test's own rng.
+# The checks on chosen answers (not the samples): the exam's own rounding, a wrong n_r with
+# b) and c) followed through, an unusable answer.
 def _grade(variant, exported, errors=None, *, rng):
     """The parts' results; ``rng`` (the test's own, from TEST_SEED) draws the plan's probes."""
     plan = checks.plan(variant, rng)

@@ -1,5 +1,6 @@
 """The workspace's checks on its samples, in-process: each declared slip gets its sentence
-(message and hint) on an arm where it differs from the right answer; an honest answer none."""
+(message and hint) on an arm where it differs from the right answer; an honest answer none;
+``reachable`` earns a share per boundary ring."""
 
 from __future__ import annotations
 
@@ -54,14 +55,7 @@ def test_a_wrong_reachable_is_hinted_with_counts_only(graded, leaked):
     assert not leaked(result)
 
 
-# Moved from autograder/tests/test_checks.py (issue 19): graded through the checks
-# with the plan's probes drawn from the test's own rng.
-def _grade(variant, exported, errors=None, *, rng):
-    """The parts' results; ``rng`` (the test's own, from TEST_SEED) draws the plan's probes."""
-    plan = checks.plan(variant, rng)
-    return {r.grade_id: r for r in checks.grade(variant, exported, errors or {}, plan.private)}
-
-
+# ``reachable`` on chosen answers (not the samples): judged ring by ring, never all or nothing.
 def _workspace_variant(lengths: list[float]) -> Variant:
     module = registry.get("workspace_3r").module
     return Variant("workspace_3r", "edge-test", module.VERSION, {"l": lengths},
