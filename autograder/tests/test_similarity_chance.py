@@ -60,17 +60,33 @@ def test_a_class_of_40_honest_students_lists_nobody(course):
     assert similarity.report(course, A) == []
 
 
+def _rare_source(course: Course) -> str:
+    """The first classmate from s07 on whose numbers no key of the report's random sample
+    gives full marks on all three parts (counted here with the checks themselves). About one
+    classmate in 40 has numbers one of those 3162 keys accepts (TEST_SEED=4046428570: s07):
+    such a match is not improbable enough among 39 classmates to list, as the bound's own
+    doctests (``improbable``, ``samples_for``) and the one-key test below show."""
+    keys = similarity.random_keys(course, B, similarity.samples_for(len(CLASS) - 1))
+    for source in CLASS[7:] + CLASS[1:7]:
+        numbers = _own(course, source, B)
+        if not any(all(p.points == p.max_points for p in checks.grade(k, numbers, {}, {}))
+                   for k in keys):
+            return source
+    raise AssertionError("every classmate's numbers are accepted by a random key")
+
+
 def test_a_classmates_numbers_are_listed_against_that_classmate_alone(course):
     for s in CLASS:
         _hand_in(course, s, _own(course, s, B), B)
-    _hand_in(course, "s00", _own(course, "s07", B), B)  # s00 hands in s07's numbers
+    source = _rare_source(course)
+    _hand_in(course, "s00", _own(course, source, B), B)  # s00 hands in the source's numbers
     pairs = similarity.report(course, B)
-    assert [(p.student, p.source, p.kind) for p in pairs] == [("s00", "s07", "numbers")]
+    assert [(p.student, p.source, p.kind) for p in pairs] == [("s00", source, "numbers")]
     evidence = pairs[0].evidence
     # every part the copy loses for s00's own numbers is named (a part the copy still earns
     # for s00's own, by follow-through from the copied n_r with a common J_m, is not:
     # TEST_SEED=1 drew one)
-    own = checks.grade(course.stored_variant(B, "s00"), _own(course, "s07", B), {}, {})
+    own = checks.grade(course.stored_variant(B, "s00"), _own(course, source, B), {}, {})
     lost = [p.grade_id for p in own if p.points < p.max_points]
     assert lost and all(f"{g} 0/" in evidence for g in lost), evidence
     assert "drawn at random" in evidence
