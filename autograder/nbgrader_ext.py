@@ -225,6 +225,20 @@ def _shared(db_url: str) -> Gradebook | None:
         return _BATCH.get(db_url)
 
 
+@contextlib.contextmanager
+def _one_step(gb: Gradebook) -> Iterator[None]:
+    """One step of a recording on the batch's Gradebook: rolled back if it fails, its session
+    closed after it either way (no transaction or lock outlives the step, as after each of
+    nbgrader's own ``with Gradebook(...)`` blocks; the engine stays)."""
+    try:
+        yield
+    except Exception:
+        gb.db.rollback()
+        raise
+    finally:
+        gb.db.close()
+
+
 def _ids(pp: NbGraderPreprocessor, resources: dict) -> None:
     info = resources["nbgrader"]
     pp.notebook_id, pp.assignment_id = info["notebook"], info["assignment"]
@@ -247,13 +261,8 @@ class BatchAutograde(Autograde):
         if gb is None:
             return super().init_assignment(assignment_id, student_id)
         BaseConverter.init_assignment(self, assignment_id, student_id)
-        try:
+        with _one_step(gb):
             self._init_on(gb, assignment_id, student_id)
-        except Exception:
-            gb.db.rollback()
-            raise
-        finally:
-            gb.db.close()  # as after each of nbgrader's own ``with Gradebook(...)`` blocks
         return None
 
     def _fail(self, msg: str) -> None:
@@ -269,7 +278,7 @@ class BatchAutograde(Autograde):
             except MissingEntry:
                 self._fail(f"No student with ID '{student_id}' exists in the database")
         try:
-            gb.find_assignment(assignment_id)
+            assignment = gb.find_assignment(assignment_id)
         except MissingEntry:
             self._fail(f"No assignment with ID '{assignment_id}' exists in the database")
         src_path = self._format_source(assignment_id, student_id)
@@ -293,7 +302,7 @@ class BatchAutograde(Autograde):
                        "generate_assignment'?")
         submitted = Path(self.coursedir.format_path(self.coursedir.submitted_directory,
                                                     student_id, assignment_id))
-        for notebook in gb.find_assignment(assignment_id).notebooks:
+        for notebook in assignment.notebooks:
             if not (submitted / f"{notebook.name}.ipynb").exists():
                 self.log.warning("No submitted file: %s", submitted / f"{notebook.name}.ipynb")
                 submission = gb.find_submission_notebook(notebook.name, assignment_id,
@@ -340,13 +349,8 @@ class BatchSaveAutoGrades(SaveAutoGrades):
             return super().preprocess(nb, resources)
         _ids(self, resources)
         self.gradebook = gb
-        try:  # the cell loop of SaveAutoGrades (it commits per cell)
+        with _one_step(gb):  # the cell loop of SaveAutoGrades (it commits per cell)
             return NbGraderPreprocessor.preprocess(self, nb, resources)
-        except Exception:
-            gb.db.rollback()
-            raise
-        finally:
-            gb.db.close()  # no transaction or lock outlives this notebook
 
 
 class CourseLatePenalty(LateSubmissionPlugin):
