@@ -19,10 +19,10 @@ import pytest
 from nbgrader.api import Gradebook
 
 from autograder import deadlines, grading, handin, notebooks
-from autograder.checks.run import evaluate_exports
 from autograder.course import Course
 from autograder.execution import RunResult
 from autograder.nbgrader_ext import autograde, batch_gradebook
+from autograder.stress import run_in_process
 
 from .fixtures.engine import FULL, HONEST, NAME, WRONG, exercises_folder, selected
 from .fixtures.samples import fill
@@ -35,14 +35,7 @@ STUDENTS = ["early", "honest_late", "wrong_late", "extended", "untouched"]
 
 def _run_in_process(job: grading.Job) -> RunResult:
     """What the sandboxed kernel would export for the job's rebuilt notebook, run here."""
-    namespace: dict[str, Any] = {"__name__": "__main__"}
-    for cell in job.rebuilt.cells:
-        if cell.cell_type == "code" and not notebooks.is_test(cell):
-            try:
-                exec(cell.source, namespace)  # noqa: S102 - the fixtures' own samples
-            except Exception:  # noqa: BLE001 - a failing cell, as in a kernel
-                pass
-    values, errors = evaluate_exports(job.plan.exports, namespace)
+    values, errors, _ = run_in_process(notebooks.for_execution(job.rebuilt), job.plan.exports)
     return RunResult("ok", "", [], exports=values, export_errors=errors)
 
 
