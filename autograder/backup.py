@@ -9,12 +9,12 @@ point ``--course`` at it.
 from __future__ import annotations
 
 import os
-import sqlite3
 import tarfile
 import tempfile
 from pathlib import Path
 
 from .course import Course, CourseError
+from .store import copy_database
 
 DATABASES = ("course.db", "gradebook.db")
 _SKIP_SUFFIXES = ("-wal", "-shm", "-journal", ".lock", ".tmp")
@@ -34,10 +34,7 @@ def backup(course: Course, dest: Path) -> Path:
         for name in DATABASES:
             src = course.root / name
             if src.exists():
-                with sqlite3.connect(src) as a, sqlite3.connect(Path(snap) / name) as b:
-                    a.backup(b)
-                a.close()
-                b.close()
+                copy_database(src, Path(snap) / name)
         with tarfile.open(tmp, "w:gz") as tar:
             for path in sorted(course.root.rglob("*")):
                 rel = path.relative_to(course.root)

@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from . import registry
+from .errors import CourseError  # noqa: F401 -- re-exported: raised and caught as course.CourseError
 from .protocol import Variant
 
 # notebooks (nbformat, the solvers) and variants (numpy) are imported where they are used: the
@@ -47,10 +48,6 @@ c = get_config()  # noqa: F821
 c.CourseDirectory.course_id = "{COURSE_ID}"
 c.ClearSolutions.code_stub = {{"python": "# YOUR CODE HERE\\nraise NotImplementedError()"}}
 '''
-
-
-class CourseError(RuntimeError):
-    """A problem with the course directory or a command's input (the message names it)."""
 
 
 def new_course_seed(root: Path) -> str:

@@ -36,6 +36,7 @@ from typing import Any
 
 from .course import Course, CourseError, Layout, check_student_id, write_json
 from .settings import LATE_POLICY
+from .utc import iso  # noqa: F401 -- re-exported: the course's one time form
 
 DAY = 86_400
 #: nbgrader's ``timestamp.txt`` format (``nbgrader.utils.parse_utc`` reads it back).
@@ -53,7 +54,7 @@ def parse_time(text: str, what: str = "time", tz: str | None = None) -> datetime
     >>> parse_time("2014-11-21 09:00")
     Traceback (most recent call last):
     ...
-    autograder.course.CourseError: time '2014-11-21 09:00' has no time zone: write it as \
+    autograder.errors.CourseError: time '2014-11-21 09:00' has no time zone: write it as \
 2014-11-21T09:00Z (UTC) or with its offset, e.g. 2014-11-21T09:00+01:00
     """
     if tz is not None:
@@ -73,15 +74,6 @@ def parse_time(text: str, what: str = "time", tz: str | None = None) -> datetime
         raise CourseError(f"{what} {text!r} has no time zone: write it as {day}Z (UTC) or "
                           f"with its offset, e.g. {day}+01:00")
     return when.astimezone(UTC)
-
-
-def iso(when: datetime) -> str:
-    """``2014-11-21T08:00:00Z``: the form the course files and the CLI print.
-
-    >>> iso(datetime(2014, 11, 21, 8, tzinfo=UTC))
-    '2014-11-21T08:00:00Z'
-    """
-    return when.astimezone(UTC).isoformat(timespec="seconds").replace("+00:00", "Z")
 
 
 def duration(seconds: float) -> str:

@@ -32,7 +32,6 @@ import hashlib
 import hmac
 import secrets
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from typing import Any
 
 from .store import Store
@@ -85,14 +84,8 @@ def _hash(token: str) -> str:
     return hashlib.sha256(token.encode()).hexdigest()
 
 
-def _now() -> str:
-    return datetime.now(UTC).isoformat(timespec="seconds")
-
-
 def _generation(store: Store, kind: str, student: str) -> int | None:
-    rows = store.query("SELECT MAX(generation) AS g FROM tokens WHERE kind = ? AND student = ?",
-                       (kind, student))
-    return rows[0]["g"] if rows and rows[0]["g"] is not None else None
+    return store.token_generation(kind, student)
 
 
 def student_token(store: Store, seed: str, student: str) -> str:
@@ -101,9 +94,7 @@ def student_token(store: Store, seed: str, student: str) -> str:
     if generation is None:
         generation = 1
     token = _derived_token(seed, student, generation)
-    with store.transaction() as db:
-        db.execute("INSERT OR IGNORE INTO tokens VALUES (?, 'student', ?, ?, ?, NULL)",
-                   (_hash(token), student, generation, _now()))
+    store.add_token(_hash(token), "student", student, generation)
     return token
 
 
@@ -117,11 +108,7 @@ def rotate_student(store: Store, seed: str, student: str) -> str:
     """Revoke the student's token (and every session opened with it); their new token."""
     generation = (_generation(store, "student", student) or 0) + 1
     token = _derived_token(seed, student, generation)
-    with store.transaction() as db:
-        db.execute("UPDATE tokens SET revoked_at = ? WHERE kind = 'student' AND student = ? "
-                   "AND revoked_at IS NULL", (_now(), student))
-        db.execute("INSERT OR IGNORE INTO tokens VALUES (?, 'student', ?, ?, ?, NULL)",
-                   (_hash(token), student, generation, _now()))
+    store.add_token(_hash(token), "student", student, generation, revoke_others=True)
     return token
 
 
@@ -129,11 +116,7 @@ def new_instructor_token(store: Store) -> str:
     """A new random instructor token; every earlier one (and its sessions) is revoked."""
     token = secrets.token_urlsafe(32)
     generation = (_generation(store, "instructor", "") or 0) + 1
-    with store.transaction() as db:
-        db.execute("UPDATE tokens SET revoked_at = ? WHERE kind = 'instructor' AND "
-                   "revoked_at IS NULL", (_now(),))
-        db.execute("INSERT INTO tokens VALUES (?, 'instructor', '', ?, ?, NULL)",
-                   (_hash(token), generation, _now()))
+    store.add_token(_hash(token), "instructor", "", generation, revoke_others=True)
     return token
 
 
@@ -152,15 +135,10 @@ def resolve(store: Store, token: str) -> Identity | None:
     """The identity of a token, or None (unknown or revoked)."""
     if not token or len(token) > 200:
         return None
-    rows = store.query("SELECT kind, student, generation FROM tokens WHERE hash = ? AND "
-                       "revoked_at IS NULL", (_hash(token),))
-    if not rows:
-        return None
-    return Identity(rows[0]["kind"], rows[0]["student"], rows[0]["generation"])
+    owner = store.token_owner(_hash(token))
+    return None if owner is None else Identity(*owner)
 
 
 def still_valid(store: Store, who: Identity) -> bool:
     """A session's identity is valid while its token's generation is not revoked."""
-    rows = store.query("SELECT 1 FROM tokens WHERE kind = ? AND student = ? AND generation = ? "
-                       "AND revoked_at IS NULL", (who.kind, who.student, who.generation))
-    return bool(rows)
+    return store.token_live(who.kind, who.student, who.generation)

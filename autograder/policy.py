@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 
 from .course import Course, CourseError
-from .deadlines import due_of, iso, parse_time
+from .deadlines import due_of, parse_time
 from .settings import FEEDBACK_POLICY
 
 #: The levels, from least to most.
@@ -83,17 +83,14 @@ _WORDS = {"none": "that your notebook was graded", "score": "your score and each
 
 
 def policy(course: Course, assignment: str) -> Policy:
-    rows = course.store.query("SELECT before_due, after_due FROM policies WHERE assignment = ?",
-                              (assignment,))
-    if rows:
-        return Policy(rows[0]["before_due"], rows[0]["after_due"])
+    stored = course.store.feedback_policy(assignment)
+    if stored is not None:
+        return Policy(*stored)
     return Policy(FEEDBACK_POLICY["before_due"], FEEDBACK_POLICY["after_due"])
 
 
 def set_policy(course: Course, assignment: str, new: Policy) -> None:
-    with course.store.transaction() as db:
-        db.execute("INSERT OR REPLACE INTO policies VALUES (?, ?, ?, ?)",
-                   (assignment, new.before_due, new.after_due, iso(datetime.now(UTC))))
+    course.store.set_feedback_policy(assignment, new.before_due, new.after_due)
 
 
 def level_for(course: Course, assignment: str, student: str,

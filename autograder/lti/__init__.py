@@ -4,7 +4,7 @@ roster, scores posted back (AGS) and the roster read from the platform (NRPS).
 The protocol itself (the OIDC login, the ``id_token``'s checks, deep linking's response JWT,
 the service tokens, AGS and NRPS requests) is the maintained library's: ``pylti1p3next``
 (the fork of PyLTI1p3 kept up since 2026, imported as ``pylti1p3``). This package holds what
-the course adds: where things are stored (:mod:`.tables`, in the course's SQLite store), who a
+the course adds: where things are stored (the course's store: :mod:`autograder.store.lti`), who a
 launch is on the roster (:mod:`.people`), and the queue of scores (:mod:`.scores`). The routes
 are in :mod:`autograder.server.lti`.
 

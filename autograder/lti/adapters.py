@@ -20,7 +20,6 @@ from pylti1p3.service_connector import ServiceConnector
 from pylti1p3.session import SessionService
 
 from ..store import Store
-from .tables import KeyValue
 
 #: What a login leaves for its launch, and a launch's data, live this long (s).
 LAUNCH_LIFETIME = 3600
@@ -33,7 +32,7 @@ class StoreLaunchData(LaunchDataStorage):
 
     def __init__(self, store: Store) -> None:
         super().__init__()
-        self.kv = KeyValue(store)
+        self.store = store
 
     def get_session_cookie_name(self) -> str | None:
         return None
@@ -42,16 +41,16 @@ class StoreLaunchData(LaunchDataStorage):
         return True
 
     def get_value(self, key: str) -> Any:
-        return self.kv.get(self._prepare_key(key))
+        return self.store.kv_get(self._prepare_key(key))
 
     def set_value(self, key: str, value: Any, exp: int | None = None) -> None:
-        self.kv.set(self._prepare_key(key), value, exp or LAUNCH_LIFETIME)
+        self.store.kv_set(self._prepare_key(key), value, exp or LAUNCH_LIFETIME)
 
     def check_value(self, key: str) -> bool:
-        return self.kv.get(self._prepare_key(key)) is not None
+        return self.store.kv_get(self._prepare_key(key)) is not None
 
     def take(self, key: str) -> bool:
-        return self.kv.take(self._prepare_key(key))
+        return self.store.kv_take(self._prepare_key(key))
 
 
 class OnceNonceSession(SessionService):
@@ -80,12 +79,12 @@ class CachingServiceConnector(ServiceConnector):
     store: Store | None = None
 
     def _get_cached_access_token(self, scope_key: str) -> str | None:
-        return KeyValue(self.store).get(f"token-{scope_key}") if self.store else None
+        return self.store.kv_get(f"token-{scope_key}") if self.store else None
 
     def _cache_access_token(self, scope_key: str, access_token: str, expires_in: float) -> None:
         lifetime = float(expires_in or 0) - 30
         if self.store and lifetime > 0:
-            KeyValue(self.store).set(f"token-{scope_key}", access_token, lifetime)
+            self.store.kv_set(f"token-{scope_key}", access_token, lifetime)
 
 
 def connector_class(store: Store) -> type[CachingServiceConnector]:

@@ -14,12 +14,10 @@ from __future__ import annotations
 from ..course import Course, CourseError
 from . import people, tool
 from .adapters import connector
-from .tables import ready
 
 
 def contexts(course: Course) -> list[dict]:
-    return [dict(r) for r in ready(course.store).query(
-        "SELECT * FROM lti_contexts WHERE memberships_url != '' ORDER BY updated_at DESC")]
+    return course.store.lti_contexts()
 
 
 def _context(course: Course, wanted: str | None) -> dict:

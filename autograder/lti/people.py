@@ -28,12 +28,10 @@ student id when it is a valid, unused one, else ``lti-`` and 10 hex digits of a 
 from __future__ import annotations
 
 import hashlib
-from datetime import UTC, datetime
 from typing import Any
 
 from .. import roster as roster_file
 from ..course import STUDENT_ID, Course, CourseError
-from .tables import ready
 
 CUSTOM = "https://purl.imsglobal.org/spec/lti/claim/custom"
 LIS = "https://purl.imsglobal.org/spec/lti/claim/lis"
@@ -81,21 +79,16 @@ def match(claims: dict[str, Any], roster: dict[str, dict[str, str]]) -> tuple[st
 
 
 def linked(course: Course, issuer: str, sub: str) -> str | None:
-    rows = ready(course.store).query("SELECT student FROM lti_users WHERE issuer = ? AND "
-                                     "sub = ?", (issuer, sub))
-    return rows[0]["student"] if rows else None
+    return course.store.lti_student(issuer, sub)
 
 
 def link(course: Course, issuer: str, sub: str, student: str) -> None:
-    with ready(course.store).transaction() as db:
-        db.execute("INSERT OR IGNORE INTO lti_users VALUES (?, ?, ?, ?)",
-                   (issuer, sub, student, datetime.now(UTC).isoformat(timespec="seconds")))
+    course.store.link_lti_user(issuer, sub, student)
 
 
 def subs_of(course: Course, student: str) -> list[tuple[str, str]]:
     """The ``(issuer, sub)`` pairs linked to ``student``."""
-    return [(r["issuer"], r["sub"]) for r in ready(course.store).query(
-        "SELECT issuer, sub FROM lti_users WHERE student = ?", (student,))]
+    return course.store.lti_users_of(student)
 
 
 def new_id(claims: dict[str, Any], issuer: str, taken: set[str]) -> str:

@@ -21,10 +21,8 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass
-from datetime import UTC, datetime
 
 from ..course import Course
-from .tables import ready
 
 MAX_BACKOFF = 600.0
 FIRST_BACKOFF = 5.0
@@ -45,47 +43,22 @@ class Score:
     sent_at: str
 
 
-def _targets(course: Course, assignment: str, student: str) -> list[tuple]:
-    """``(issuer, client_id, lineitem, sub)`` for each line item the student's score goes to."""
-    rows = ready(course.store).query(
-        "SELECT DISTINCT l.issuer, l.client_id, l.lineitem, u.sub FROM lti_users u "
-        "JOIN lti_links l ON l.issuer = u.issuer AND l.assignment = ? "
-        "JOIN lti_link_users lu ON lu.issuer = l.issuer AND lu.deployment_id = l.deployment_id "
-        "AND lu.link_id = l.link_id AND lu.sub = u.sub "
-        "WHERE u.student = ? AND l.lineitem != ''", (assignment, student))
-    return [tuple(r) for r in rows]
-
-
 def enqueue(course: Course) -> int:
     """Queue the score of every recorded result of a latest version not queued yet; how many
     were queued. Only students linked to an LTI user are read: ``serve`` calls this every few
     seconds, and a course graded from LMS files has results of nobody else."""
-    store = ready(course.store)
-    rows = store.query(
-        "SELECT r.id, r.score, r.max_score, r.penalty, v.id AS vid, v.assignment, v.student, "
-        "v.submitted_at FROM results r JOIN versions v ON v.id = r.version_id "
-        "WHERE r.recorded = 1 AND v.student IN (SELECT student FROM lti_users) AND NOT EXISTS "
-        "(SELECT 1 FROM lti_scores s WHERE s.result_id = r.id)")
+    store = course.store
     added = 0
-    for r in rows:
+    for r in store.results_to_post():
         current = store.current(r["assignment"], r["student"])
         if current is None or current.id != r["vid"]:  # an older version that finished late
             continue
         given = round(max(0.0, float(r["score"]) - float(r["penalty"] or 0)), 6)
-        for issuer, client_id, lineitem, sub in _targets(course, r["assignment"],
-                                                         r["student"]):
-            with store.transaction() as db:
-                cur = db.execute(
-                    "INSERT OR IGNORE INTO lti_scores (result_id, issuer, client_id, lineitem, "
-                    "sub, assignment, student, score_given, score_maximum, timestamp, state) "
-                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'pending')",
-                    (r["id"], issuer, client_id, lineitem, sub, r["assignment"], r["student"],
-                     given, float(r["max_score"]), r["submitted_at"]))
-                if cur.rowcount:
-                    added += 1
-                    db.execute("UPDATE lti_scores SET state = 'superseded' WHERE state = "
-                               "'pending' AND lineitem = ? AND sub = ? AND id < ?",
-                               (lineitem, sub, cur.lastrowid))
+        for issuer, client_id, lineitem, sub in store.score_targets(r["assignment"],
+                                                                    r["student"]):
+            added += store.queue_score(r["id"], issuer, client_id, lineitem, sub,
+                                       r["assignment"], r["student"], given,
+                                       float(r["max_score"]), r["submitted_at"])
     return added
 
 
@@ -120,11 +93,9 @@ def post_due(course: Course, now: float | None = None) -> tuple[int, int]:
     """Post every pending score whose retry time has come; ``(sent, failed)``."""
     from .tool import tool_conf
 
-    store = ready(course.store)
+    store = course.store
     now = time.time() if now is None else now
-    due = store.query("SELECT s.*, l.scopes FROM lti_scores s JOIN lti_links l ON "
-                      "l.issuer = s.issuer AND l.lineitem = s.lineitem WHERE s.state = "
-                      "'pending' AND s.next_try <= ? GROUP BY s.id ORDER BY s.id", (now,))
+    due = store.scores_due(now)
     if not due:
         return 0, 0
     conf = tool_conf(course, store)
@@ -137,26 +108,18 @@ def post_due(course: Course, now: float | None = None) -> tuple[int, int]:
         except Exception as exc:  # noqa: BLE001 -- any failure is retried, with its sentence
             failed += 1
             wait = min(MAX_BACKOFF, FIRST_BACKOFF * 2 ** row["attempts"])
-            with store.transaction() as db:
-                db.execute("UPDATE lti_scores SET attempts = attempts + 1, next_try = ?, "
-                           "last_error = ? WHERE id = ?", (now + wait, _why(exc), row["id"]))
+            store.score_failed(row["id"], now + wait, _why(exc))
             continue
         sent += 1
-        with store.transaction() as db:
-            db.execute("UPDATE lti_scores SET state = 'sent', attempts = attempts + 1, "
-                       "last_error = '', sent_at = ? WHERE id = ?",
-                       (datetime.now(UTC).isoformat(timespec="seconds"), row["id"]))
+        store.score_sent(row["id"])
     return sent, failed
 
 
 def scores(course: Course, assignment: str | None = None) -> list[Score]:
     """The queued scores, newest first."""
-    sql = "SELECT * FROM lti_scores" + (" WHERE assignment = ?" if assignment else "")
-    rows = ready(course.store).query(sql + " ORDER BY id DESC",
-                                     (assignment,) if assignment else ())
     return [Score(r["id"], r["assignment"], r["student"], r["lineitem"], r["score_given"],
                   r["score_maximum"], r["timestamp"], r["state"], r["attempts"],
-                  r["last_error"], r["sent_at"]) for r in rows]
+                  r["last_error"], r["sent_at"]) for r in course.store.lti_scores(assignment)]
 
 
 def latest_by_student(course: Course, assignment: str) -> dict[str, Score]:

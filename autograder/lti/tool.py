@@ -13,16 +13,13 @@ and the deployment id of the course or account where it is installed), Moodle's 
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from pathlib import Path
 from urllib.parse import urlparse
 
 from ..course import CourseError, Layout
 from ..store import Store
-from .tables import ready
 
 #: The scopes the tool asks the platform for (AGS line items and scores, NRPS).
 SCOPES = [
@@ -109,27 +106,23 @@ def register(store: Store, platform: Platform) -> tuple[Platform, bool]:
         if merged == old.deployment_ids:
             return old, False
         platform = Platform(**{**platform.__dict__, "deployment_ids": merged})
-    with ready(store).transaction() as db:
-        db.execute("INSERT OR REPLACE INTO lti_platforms VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                   (platform.issuer, platform.client_id, json.dumps(platform.deployment_ids),
-                    platform.login_url, platform.token_url, platform.jwks_url,
-                    platform.audience, datetime.now(UTC).isoformat(timespec="seconds")))
+    store.save_platform(platform.issuer, platform.client_id, platform.deployment_ids,
+                        platform.login_url, platform.token_url, platform.jwks_url,
+                        platform.audience)
     return platform, True
 
 
-def _platform(row) -> Platform:
-    return Platform(row["issuer"], row["client_id"], tuple(json.loads(row["deployment_ids"])),
-                    row["login_url"], row["token_url"], row["jwks_url"], row["audience"])
+def _platform(row: dict) -> Platform:
+    return Platform(row["issuer"], row["client_id"], row["deployment_ids"], row["login_url"],
+                    row["token_url"], row["jwks_url"], row["audience"])
 
 
 def platforms(store: Store) -> list[Platform]:
-    return [_platform(r) for r in ready(store).query(
-        "SELECT * FROM lti_platforms ORDER BY issuer, client_id")]
+    return [_platform(r) for r in store.lti_platforms()]
 
 
 def find(store: Store, issuer: str, client_id: str) -> Platform | None:
-    rows = ready(store).query("SELECT * FROM lti_platforms WHERE issuer = ? AND client_id = ?",
-                              (issuer, client_id))
+    rows = store.lti_platforms(issuer, client_id)
     return _platform(rows[0]) if rows else None
 
 

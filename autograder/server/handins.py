@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import logging
 import math
-import sqlite3
 import time
 from datetime import UTC, datetime
 
@@ -25,7 +24,7 @@ from ..course import Course
 from ..handin import HandIn, Refused, hand_in
 from ..identity import Identity
 from ..settings import HANDIN_WINDOW, HANDINS_PER_WINDOW, MAX_SUBMISSION_BYTES
-from ..store import StoreFull
+from ..store import DatabaseError, StoreFull
 from .app import Problem, Server
 from .auth import csrf_ok
 from .views import released_to
@@ -57,11 +56,10 @@ async def read_form(request: Request) -> tuple[bytes, str, dict[str, str]]:
 def retry_after(course: Course, student: str) -> int | None:
     """Seconds until ``student`` may hand in again, or None when under the limit."""
     since = time.time() - HANDIN_WINDOW
-    rows = course.store.query("SELECT at FROM attempts WHERE student = ? AND at > ? ORDER BY "
-                              "at", (student, since))
-    if len(rows) < HANDINS_PER_WINDOW:
+    times = course.store.attempts_since(student, since)
+    if len(times) < HANDINS_PER_WINDOW:
         return None
-    oldest = rows[len(rows) - HANDINS_PER_WINDOW]["at"]
+    oldest = times[len(times) - HANDINS_PER_WINDOW]
     return max(1, math.ceil(oldest + HANDIN_WINDOW - time.time()))
 
 
@@ -69,10 +67,8 @@ def _attempt(course: Course, student: str, assignment: str, outcome: str) -> Non
     """Count one hand-in against the rate limit (best effort: a full disk must still get its
     507, not a 500 from this line)."""
     try:
-        with course.store.transaction() as db:
-            db.execute("INSERT INTO attempts (student, assignment, at, outcome) VALUES "
-                       "(?, ?, ?, ?)", (student, assignment, time.time(), outcome[:200]))
-    except sqlite3.OperationalError:
+        course.store.count_attempt(student, assignment, outcome)
+    except (StoreFull, DatabaseError):
         log.warning("could not count a hand-in of %s against the rate limit", student)
 
 

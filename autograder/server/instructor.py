@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io
 import time
+from datetime import UTC, datetime
 from typing import Any
 
 from starlette.concurrency import run_in_threadpool
@@ -17,6 +18,7 @@ from starlette.routing import Route
 from .. import deadlines, registry
 from ..course import Course, CourseError, check_student_id
 from ..identity import Identity
+from ..utc import iso
 from . import auth, views
 from .app import Problem, server
 from .student import NOT_FOUND, own_version, signed_in
@@ -52,9 +54,7 @@ def summary(course: Course, name: str) -> dict[str, Any]:
     table = rows(course, name)
     views_ = [r["view"] for r in table if r["view"]]
     graded = [v for v in views_ if v.state == "graded"]
-    recent = course.store.query("SELECT COUNT(*) AS n FROM results r JOIN versions v ON "
-                                "v.id = r.version_id WHERE v.assignment = ? AND "
-                                "r.graded_at > ?", (name, _iso_ago(600)))
+    recent = course.store.results_since(name, _iso_ago(600))
     return {"name": name, "title": registry.get(name).title, "rows": table,
             "released": len(table), "handed_in": len(views_),
             "missing": len(table) - len(views_), "graded": len(graded),
@@ -62,15 +62,12 @@ def summary(course: Course, name: str) -> dict[str, Any]:
             "errors": [(r["student"], r["view"]) for r in table
                        if r["view"] and r["view"].state == "error"],
             "queued": sum(1 for v in views_ if v.state in ("queued", "grading")),
-            "rate": round(recent[0]["n"] / 10, 1), "max_score": registry.get(name).max_score,
+            "rate": round(recent / 10, 1), "max_score": registry.get(name).max_score,
             "due": (deadlines.load(course.root)["assignments"].get(name) or {}).get("due")}
 
 
 def _iso_ago(seconds: float) -> str:
-    from datetime import UTC, datetime
-
-    return datetime.fromtimestamp(time.time() - seconds, UTC).isoformat(
-        timespec="microseconds").replace("+00:00", "Z")
+    return iso(datetime.fromtimestamp(time.time() - seconds, UTC))
 
 
 def submissions_json(course: Course, name: str) -> dict[str, Any]:

@@ -16,9 +16,7 @@ window (``lti config`` says so for both LMSs).
 
 from __future__ import annotations
 
-import json
 import threading
-from datetime import UTC, datetime
 from urllib.parse import urlparse
 
 from starlette.concurrency import run_in_threadpool
@@ -31,7 +29,6 @@ from ..course import CourseError
 from ..identity import current, has_instructor_token, new_instructor_token, student_token
 from ..lti import people, tool
 from ..lti.adapters import OnceNonceSession, StoreLaunchData, connector_class
-from ..lti.tables import ready
 from . import auth
 from .app import Problem, server
 
@@ -124,7 +121,7 @@ def _classes():
 def _parts(request: Request, params: dict[str, str]):
     srv = server(request)
     req = _Request(params, dict(request.cookies), srv.base_url.startswith("https://"))
-    store = ready(srv.course.store)
+    store = srv.course.store
     return srv, req, _Cookies(req), OnceNonceSession(req, store), store
 
 
@@ -259,30 +256,24 @@ def _remember_link(srv, message, claims: dict, conf, store) -> str:
     link_id = (claims.get(CLAIM + "resource_link") or {}).get("id", "")
     custom = claims.get(CLAIM + "custom") or {}
     wanted = str(custom.get("assignment", "")) if isinstance(custom, dict) else ""
-    rows = store.query("SELECT * FROM lti_links WHERE issuer = ? AND deployment_id = ? AND "
-                       "link_id = ?", (iss, deployment, link_id))
-    assignment = wanted if wanted in registry.names() else (rows[0]["assignment"] if rows
+    stored = store.lti_link(iss, deployment, link_id)
+    assignment = wanted if wanted in registry.names() else (stored["assignment"] if stored
                                                             else "")
     context = claims.get(CLAIM + "context") or {}
-    now = datetime.now(UTC).isoformat(timespec="seconds")
     nrps = claims.get(NRPS_CLAIM) or {}
     if context.get("id"):
-        with store.transaction() as db:
-            db.execute("INSERT OR REPLACE INTO lti_contexts VALUES (?, ?, ?, ?, ?, ?, ?)",
-                       (iss, client_id, deployment, str(context["id"]),
-                        str(context.get("title", "")), nrps.get("context_memberships_url", ""),
-                        now))
+        store.save_lti_context(iss, client_id, deployment, str(context["id"]),
+                               str(context.get("title", "")),
+                               nrps.get("context_memberships_url", ""))
     if not assignment:
         return ""
     ags = claims.get(AGS_CLAIM) or {}
-    lineitem = ags.get("lineitem", "") or (rows[0]["lineitem"] if rows else "")
+    lineitem = ags.get("lineitem", "") or (stored["lineitem"] if stored else "")
     if not lineitem and ags.get("lineitems") and message.has_ags():
         lineitem = _find_or_create_lineitem(message, assignment, link_id)
-    with store.transaction() as db:
-        db.execute("INSERT OR REPLACE INTO lti_links VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                   (iss, client_id, deployment, link_id, assignment,
-                    str(context.get("id", "")), lineitem, ags.get("lineitems", ""),
-                    json.dumps(ags.get("scope", [])), now))
+    store.save_lti_link(iss, client_id, deployment, link_id, assignment,
+                        str(context.get("id", "")), lineitem, ags.get("lineitems", ""),
+                        ags.get("scope", []))
     return assignment
 
 
@@ -311,9 +302,7 @@ def _land_learner(request: Request, srv, message, claims: dict, assignment: str,
     student, _how = people.student_for(course, claims["iss"], claims)
     deployment = claims.get(CLAIM + "deployment_id", "")
     link_id = (claims.get(CLAIM + "resource_link") or {}).get("id", "")
-    with store.transaction() as db:
-        db.execute("INSERT OR IGNORE INTO lti_link_users VALUES (?, ?, ?, ?)",
-                   (claims["iss"], deployment, link_id, claims["sub"]))
+    store.note_link_user(claims["iss"], deployment, link_id, claims["sub"])
     if not course.variant_path(assignment, student).exists():  # new to this assignment
         with _release_lock:
             course.release(assignment, [student])

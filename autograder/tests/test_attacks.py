@@ -21,7 +21,6 @@ import hashlib
 import io
 import json
 import re
-import sqlite3
 import time
 from datetime import UTC, datetime
 from html import unescape
@@ -34,6 +33,7 @@ from autograder.course import Course
 from autograder.execution import Limits
 from autograder.protocol import fmt
 from autograder.registry import get
+from autograder.store import read_only_rows
 
 from .fixtures.attacks import ATTACKS, LEFTOVER_MARK, attack_bytes
 from .fixtures.samples import ANSWERS, fill
@@ -157,24 +157,17 @@ def test_no_submission_changes_another_or_the_gradebook(attacked):
     assert course.store.versions() == attacked["versions"]
     for v in attacked["versions"]:
         assert _sha(course.root / v.file) == v.sha256, v
-    con = sqlite3.connect(course.root / "course.db")
-    try:
-        assert con.execute("PRAGMA integrity_check").fetchone() == ("ok",)
-    finally:
-        con.close()
+    assert course.store.inspect("PRAGMA integrity_check") == [{"integrity_check": "ok"}]
     for assignment, records in attacked["records"].items():
         for student, r in records.items():
             version = course.store.current(assignment, student)
             stored = course.store.result(version.id)
             assert stored is not None and stored.score == pytest.approx(r.score), (
                 assignment, student)
-    con = sqlite3.connect(course.root / "gradebook.db")
-    try:
-        assert con.execute("PRAGMA integrity_check").fetchone() == ("ok",)
-        assert con.execute("SELECT COUNT(*) FROM grade WHERE manual_score IS NOT NULL"
-                           ).fetchone() == (0,)
-    finally:
-        con.close()
+    gradebook = course.root / "gradebook.db"
+    assert read_only_rows(gradebook, "PRAGMA integrity_check") == [{"integrity_check": "ok"}]
+    assert read_only_rows(gradebook, "SELECT COUNT(*) AS n FROM grade WHERE manual_score IS "
+                          "NOT NULL") == [{"n": 0}]
     # Every recorded score is the grader's own (parallel grading kept the gradebook right).
     for assignment, records in attacked["records"].items():
         for student, r in records.items():

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import sqlite3
 import tarfile
 
 from autograder import cli, handin
 from autograder.course import Course
+from autograder.store import reading
 
 
 def test_backup_restores_every_version_and_refuses_bad_destinations(tmp_path, capsys):
@@ -15,10 +15,9 @@ def test_backup_restores_every_version_and_refuses_bad_destinations(tmp_path, ca
     for s in ("ann", "bob"):
         handin.submit(course, "transmission", s, course.release_path("transmission", s)
                       .read_bytes())
-    with sqlite3.connect(course.store.path) as db:  # an open reader mid-backup is fine
+    with reading(course.store.path):  # an open reader mid-backup is fine
         assert cli.main(["--course", str(course.root), "backup",
                          str(tmp_path / "b.tar.gz")]) == 0
-    db.close()
     out = tmp_path / "restored"
     with tarfile.open(tmp_path / "b.tar.gz") as tar:
         names = tar.getnames()

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -16,6 +15,7 @@ from autograder import grading
 from autograder.course import Course
 from autograder.export import rows
 from autograder.registry import get
+from autograder.store import read_only_rows
 
 from .conftest import submit
 from .fixtures.samples import ANSWERS
@@ -46,9 +46,8 @@ def test_kill_mid_batch_then_regrade(tmp_path):
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
 
-    con = sqlite3.connect(course.root / "gradebook.db")
-    assert con.execute("PRAGMA integrity_check").fetchone() == ("ok",)
-    con.close()
+    assert read_only_rows(course.root / "gradebook.db", "PRAGMA integrity_check") == [
+        {"integrity_check": "ok"}]
     status = {r["student"]: r for r in rows(course) if r["assignment"] == "transmission"}
     assert set(status) == set(STUDENTS)
     assert any(r["status"] == "graded" for r in status.values())

@@ -122,7 +122,7 @@ def idle_latency(server: Server, course: Course, student: str, data: bytes) -> f
 def burst(server: Server, course: Course, students: list[str], data: dict[str, bytes],
           window: float) -> dict:
     tokens = {s: student_token(course.store, course.seed, s) for s in students}
-    before = course.store.query("SELECT COALESCE(MAX(id), 0) AS n FROM results")[0]["n"]
+    before = course.store.inspect("SELECT COALESCE(MAX(id), 0) AS n FROM results")[0]["n"]
     acks: list[float] = []
     statuses: list[int] = []
     ids: dict[str, int] = {}
@@ -156,7 +156,7 @@ def burst(server: Server, course: Course, students: list[str], data: dict[str, b
         time.sleep(0.5)
     drained = time.perf_counter() - start
     done.set()
-    graded = course.store.query("SELECT MIN(graded_at) AS a, MAX(graded_at) AS b, COUNT(*) "
+    graded = course.store.inspect("SELECT MIN(graded_at) AS a, MAX(graded_at) AS b, COUNT(*) "
                                 "AS n FROM results WHERE id > ?", (before,))[0]
     return {"acks": acks, "statuses": statuses, "acked": acked, "drained": drained,
             "rss": rss, "graded": graded["n"], "first": graded["a"], "last": graded["b"]}
@@ -202,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
             set_policy(course, A, Policy("hints", "full"))
             out = burst(server, course, students, data, args.window)
             queued = burst(server, course, backlog, data, 0.0) if backlog else None
-            split = course.store.query(
+            split = course.store.inspect(
                 "SELECT AVG(json_extract(result, '$.seconds')) AS run, "
                 "AVG(json_extract(result, '$.record_seconds')) AS rec FROM results")[0]
         finally:

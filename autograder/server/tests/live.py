@@ -135,18 +135,18 @@ def hand_in(base: str, token: str, data: bytes, assignment: str = ASSIGNMENT,
 
 # ---------------------------------------------------------------------- the store
 def job_states(store: Store) -> dict[str, int]:
-    return {r["state"]: int(r["n"]) for r in store.query(
+    return {r["state"]: int(r["n"]) for r in store.inspect(
         "SELECT state, COUNT(*) AS n FROM jobs GROUP BY state")}
 
 
 def graded_versions(store: Store) -> int:
     """Versions with at least one result."""
-    return int(store.query("SELECT COUNT(DISTINCT version_id) AS n FROM results")[0]["n"])
+    return int(store.inspect("SELECT COUNT(DISTINCT version_id) AS n FROM results")[0]["n"])
 
 
 def store_summary(store: Store) -> str:
-    versions = store.query("SELECT COUNT(*) AS n FROM versions")[0]["n"]
-    errors = [r["error"] for r in store.query("SELECT error FROM jobs WHERE state = 'error'")]
+    versions = store.inspect("SELECT COUNT(*) AS n FROM versions")[0]["n"]
+    errors = [r["error"] for r in store.inspect("SELECT error FROM jobs WHERE state = 'error'")]
     return (f"store: {versions} versions, {graded_versions(store)} graded, jobs "
             f"{job_states(store)}" + (f", errors {errors[:3]}" if errors else ""))
 

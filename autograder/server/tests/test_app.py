@@ -26,7 +26,6 @@ import io
 import json
 import re
 import shutil
-import sqlite3
 import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -78,7 +77,7 @@ def template(tmp_path_factory) -> Path:
     course = Course(tmp_path_factory.mktemp("template") / "c")
     course.release(B, ["ann", "bob", "cat"])
     course.release(A, ["ann", "bob", "eve"])
-    course.store.query("PRAGMA wal_checkpoint(TRUNCATE)")  # the copies need only course.db
+    course.store.checkpoint()  # the copies need only course.db
     return course.root
 
 
@@ -1006,13 +1005,13 @@ def test_a_full_disk_is_507_and_nothing_half_stored(site: Site, monkeypatch, fai
         raise OSError(errno.ENOSPC, "No space left on device")
 
     if fails == "fsync":
-        monkeypatch.setattr(autograder.store.os, "fsync", full)
+        monkeypatch.setattr(autograder.store.files.os, "fsync", full)
     else:
         class Full(io.FileIO):
             def write(self, data: bytes) -> int:
                 full()
 
-        monkeypatch.setattr(autograder.store, "open", lambda path, mode: Full(path, "wb"),
+        monkeypatch.setattr(autograder.store.files, "open", lambda path, mode: Full(path, "wb"),
                             raising=False)
     data = own(course, A, "ann")
     r = (api_hand_in(site.client, site.token("ann"), A, data) if session is None
@@ -1027,10 +1026,13 @@ def test_a_full_disk_is_507_and_nothing_half_stored(site: Site, monkeypatch, fai
 def test_a_full_database_is_507_and_leaves_no_file(site: Site, monkeypatch) -> None:
     """The disk fills up between the notebook's file and its row: SQLite cannot write."""
 
+    real = autograder.store.Store.transaction
+
     @contextlib.contextmanager
     def full(self) -> Iterator[None]:
-        raise sqlite3.OperationalError("database or disk is full")
-        yield  # pragma: no cover
+        with real(self):  # SQLite's own error inside the store's transaction
+            raise autograder.store.OperationalError("database or disk is full")
+            yield  # pragma: no cover
 
     token, data = site.token("ann"), own(site.course, A, "ann")
     monkeypatch.setattr(autograder.store.Store, "transaction", full)

@@ -59,7 +59,7 @@ def template(tmp_path_factory) -> Path:
     roster.store(course, [{"student": "ann", "sis_id": "S-100"},
                           {"student": "bob", "email": "Bob@uni.example"}], "class.csv")
     tool.init(course)
-    course.store.query("PRAGMA wal_checkpoint(TRUNCATE)")
+    course.store.checkpoint()
     return course.root
 
 
@@ -383,7 +383,7 @@ def test_a_link_without_a_line_item_gets_one_made_for_it_once(tool_site, platfor
     made = [platform.lineitems[i] for i in set(platform.lineitems) - before]
     assert len(made) == 1 and made[0]["tag"] == A
     assert made[0]["scoreMaximum"] == registry.get(A).max_score
-    stored = course.store.query("SELECT lineitem FROM lti_links WHERE link_id = 'link-bare'")
+    stored = course.store.inspect("SELECT lineitem FROM lti_links WHERE link_id = 'link-bare'")
     assert stored[0]["lineitem"] == made[0]["id"]
     client.cookies.clear()
     assert launch(client, platform, "bob", link="link-bare").status_code == 303

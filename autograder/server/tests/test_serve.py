@@ -344,7 +344,7 @@ def test_kill_9_during_a_batch_then_serve_again_grades_each_once(tmp_path):
                    details=lambda: store_summary(store) + served.log())
         assert served.kill9() == -signal.SIGKILL
         at_kill = store_summary(store)
-        cut = [r["id"] for r in store.query("SELECT id FROM jobs WHERE state = 'running'")]
+        cut = [r["id"] for r in store.inspect("SELECT id FROM jobs WHERE state = 'running'")]
         assert cut and _pending(store) >= 2, at_kill  # a dead server's leases, a queue left
 
         served.start()
@@ -361,15 +361,15 @@ def test_kill_9_during_a_batch_then_serve_again_grades_each_once(tmp_path):
     finally:
         served.close()
 
-    versions = store.query("SELECT id, student FROM versions")
+    versions = store.inspect("SELECT id, student FROM versions")
     assert len(versions) == 20
     assert {r["id"] for r in versions} == set(acknowledged.values())  # none lost
-    per = store.query("SELECT v.id, COUNT(r.id) AS n FROM versions v LEFT JOIN results r ON "
+    per = store.inspect("SELECT v.id, COUNT(r.id) AS n FROM versions v LEFT JOIN results r ON "
                       "r.version_id = v.id GROUP BY v.id")
     assert {r["id"]: r["n"] for r in per} == {vid: 1 for vid in acknowledged.values()}, at_kill
     states = job_states(store)
     assert not {"queued", "running", "error"} & set(states), states
-    scores = store.query("SELECT score FROM results")
+    scores = store.inspect("SELECT score FROM results")
     assert [r["score"] for r in scores] == [MAX_SCORE] * 20
     for job_id in cut:  # the jobs the kill cut short were taken again, and finished once
         job = store.job(job_id)
@@ -454,7 +454,7 @@ def test_sigterm_drains_and_the_next_serve_grades_what_is_left(tmp_path):
                    details=lambda: store_summary(store) + served.log())
     finally:
         served.close()
-    per = store.query("SELECT version_id, COUNT(*) AS n, MAX(score) AS score FROM results "
+    per = store.inspect("SELECT version_id, COUNT(*) AS n, MAX(score) AS score FROM results "
                       "GROUP BY version_id")
     assert {r["version_id"]: (r["n"], r["score"]) for r in per} == {
         vid: (1, MAX_SCORE) for vid in ids.values()}
@@ -498,7 +498,7 @@ def test_two_collects_at_once_and_a_grade_during_a_collect(tmp_path):
     for n, proc in zip("ab", collects, strict=True):
         assert proc.wait(timeout=180) == 0, (tmp_path / f"{n}.log").read_text()[-3000:]
     _stored_once(course, 200)
-    spans = [store.query("SELECT MIN(received_at) AS a, MAX(received_at) AS b FROM versions "
+    spans = [store.inspect("SELECT MIN(received_at) AS a, MAX(received_at) AS b FROM versions "
                          "WHERE origin LIKE ?", (f"%{z.name}:%",))[0] for z in (zip_a, zip_b)]
     assert spans[0]["a"] < spans[1]["b"] and spans[1]["a"] < spans[0]["b"], (
         "the two collects did not store at the same time", [dict(r) for r in spans])
@@ -510,13 +510,13 @@ def test_two_collects_at_once_and_a_grade_during_a_collect(tmp_path):
     recorded = "SELECT COUNT(*) AS n FROM results WHERE recorded"
     try:
         wait_until("grade has recorded two versions", lambda: grade.poll() is not None
-                   or store.query(recorded)[0]["n"] >= 2, START_SECONDS, interval=0.05)
+                   or store.inspect(recorded)[0]["n"] >= 2, START_SECONDS, interval=0.05)
         # The third collect stores while grade is in the middle of its batch: holding the
         # recorders' lock keeps grade from recording (so from ending) until it has stored,
         # however fast the grading and however slow the collect's start on a busy machine.
         with file_lock(course.lock_path("gradebook")):
             assert grade.poll() is None, (tmp_path / "grade.log").read_text()[-3000:]
-            assert store.query(recorded)[0]["n"] < len(graded)
+            assert store.inspect(recorded)[0]["n"] < len(graded)
             cli(course.root, "collect", ASSIGNMENT, "--submitted-at", iso(t_c), str(zip_c))
             assert grade.poll() is None, "grade was over before the third collect had stored"
         assert grade.wait(timeout=len(graded) * GRADE_SECONDS / 2) == 0, (
@@ -528,7 +528,7 @@ def test_two_collects_at_once_and_a_grade_during_a_collect(tmp_path):
     _stored_once(course, 200 + len(graded))
 
     # Every result is of the version it names, with that version's own time.
-    rows = store.query("SELECT r.id, r.score, r.late_by, r.recorded, r.result, v.student, "
+    rows = store.inspect("SELECT r.id, r.score, r.late_by, r.recorded, r.result, v.student, "
                        "v.sha256, v.submitted_at, v.submitted_epoch FROM results r JOIN "
                        "versions v ON v.id = r.version_id ORDER BY r.id")
     assert {r["student"] for r in rows} == set(graded)
@@ -558,7 +558,7 @@ def test_two_collects_at_once_and_a_grade_during_a_collect(tmp_path):
 def _stored_once(course: Course, count: int) -> None:
     """``count`` versions, each in one row and one file, no file without its row, and no
     temporary file left behind."""
-    rows = course.store.query("SELECT assignment, student, sha256, file FROM versions")
+    rows = course.store.inspect("SELECT assignment, student, sha256, file FROM versions")
     assert len(rows) == count
     assert len({(r["assignment"], r["student"], r["sha256"]) for r in rows}) == count
     on_disk = {p.relative_to(course.root).as_posix()

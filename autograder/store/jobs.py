@@ -1,0 +1,266 @@
+"""The grading queue and its results: one ``jobs`` table that ``grade``, the course server's
+workers and a regrade all take from, and one ``results`` row per finished job.
+
+A worker *leases* a job (owner, expiry) and renews the lease while it runs; a lease that
+expires, or whose owner's process is gone, is taken again; after :data:`MAX_ATTEMPTS` grader
+failures the job ends in ``error``. A version has at most one running job at a time, so two
+commands never grade one version at once.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from ..utc import now_iso
+from .database import Connection, Row
+
+#: Grader failures (not the student's: those are graded results) before a job ends in error.
+MAX_ATTEMPTS = 3
+#: Seconds a worker's lease on a job lasts unless renewed (a run is bounded by its limits).
+LEASE_SECONDS = 120.0
+
+
+@dataclass(frozen=True)
+class Job:
+    """A row of the queue: a version to grade, its state and who holds it."""
+
+    id: int
+    version_id: int
+    state: str
+    attempts: int
+    lease_owner: str | None
+    error: str
+
+
+@dataclass(frozen=True)
+class StoredResult:
+    """A finished grading of one version (``result``: the :class:`Result` JSON)."""
+
+    job_id: int
+    version_id: int
+    status: str
+    score: float
+    max_score: float
+    late_by: float | None
+    penalty: float | None
+    recorded: bool
+    feedback: str
+    graded_at: str
+    result: dict[str, Any]
+
+
+class JobRecords:
+    """The ``jobs`` and ``results`` tables (a part of :class:`Store`)."""
+
+    # ------------------------------------------------------------------ jobs
+    def enqueue(self, version_id: int) -> int:
+        """A new job for ``version_id`` (a regrade); its id."""
+        with self.transaction() as db:
+            return db.execute("INSERT INTO jobs (version_id, state, created_at) VALUES "
+                              "(?, 'queued', ?)", (version_id, now_iso())).lastrowid
+
+    def claim(self, owner: str, *, version_id: int | None = None,
+              lease: float = LEASE_SECONDS) -> Job | None:
+        """Lease the oldest queued job (or an expired lease), or the given version's queued job
+        (creating one when it has none: a command-line ``grade``); None when none is ready."""
+        now = time.time()
+        with self.transaction() as db:
+            if version_id is None:
+                row = db.execute("SELECT * FROM jobs WHERE state = 'queued' OR (state = "
+                                 "'running' AND lease_until < ?) ORDER BY id LIMIT 1",
+                                 (now,)).fetchone()
+            else:
+                row = db.execute("SELECT * FROM jobs WHERE version_id = ? AND state = "
+                                 "'queued' ORDER BY id LIMIT 1", (version_id,)).fetchone()
+                if row is None:
+                    jid = db.execute("INSERT INTO jobs (version_id, state, created_at) VALUES "
+                                     "(?, 'queued', ?)", (version_id, now_iso())).lastrowid
+                    row = db.execute("SELECT * FROM jobs WHERE id = ?", (jid,)).fetchone()
+            if row is None:
+                return None
+            if version_id is None and row["attempts"] >= MAX_ATTEMPTS:
+                _fail(db, row["id"], gave_up(row["error"]))
+                return None
+            db.execute("UPDATE jobs SET state = 'running', attempts = attempts + 1, "
+                       "lease_owner = ?, lease_until = ? WHERE id = ?",
+                       (owner, now + lease, row["id"]))
+            row = db.execute("SELECT * FROM jobs WHERE id = ?", (row["id"],)).fetchone()
+        return _job(row)
+
+    def renew(self, job_id: int, owner: str, lease: float = LEASE_SECONDS) -> bool:
+        """Extend a lease still held by ``owner``; False when it was taken from them."""
+        with self.transaction() as db:
+            cur = db.execute("UPDATE jobs SET lease_until = ? WHERE id = ? AND lease_owner = ? "
+                             "AND state = 'running'", (time.time() + lease, job_id, owner))
+            return cur.rowcount == 1
+
+    def release_job(self, job_id: int, owner: str, error: str = "") -> None:
+        """Give a leased job back (a drain, or a grader failure): queued again, or ``error``
+        after :data:`MAX_ATTEMPTS` attempts."""
+        with self.transaction() as db:
+            row = db.execute("SELECT * FROM jobs WHERE id = ? AND lease_owner = ? AND state = "
+                             "'running'", (job_id, owner)).fetchone()
+            if row is None:
+                return
+            if error and row["attempts"] >= MAX_ATTEMPTS:
+                _fail(db, job_id, gave_up(error))
+            else:
+                undo = 0 if error else 1  # a drain is no failed attempt
+                db.execute("UPDATE jobs SET state = 'queued', lease_owner = NULL, lease_until = "
+                           "NULL, attempts = attempts - ?, error = ? WHERE id = ?",
+                           (undo, error or row["error"], job_id))
+
+    def requeue_stale(self) -> int:
+        """Jobs left ``running`` by a process that is gone (a ``kill -9``): queued again, or
+        ``error`` after :data:`MAX_ATTEMPTS`."""
+        with self.transaction() as db:
+            rows = db.execute("SELECT * FROM jobs WHERE state = 'running'").fetchall()
+            n = 0
+            for row in rows:
+                if owner_alive(row["lease_owner"]):
+                    continue
+                why = "the grader stopped while grading this version"
+                if row["attempts"] >= MAX_ATTEMPTS:
+                    _fail(db, row["id"], gave_up(why))
+                else:
+                    db.execute("UPDATE jobs SET state = 'queued', lease_owner = NULL, "
+                               "lease_until = NULL, error = ? WHERE id = ?", (why, row["id"]))
+                n += 1
+            return n
+
+    def complete(self, job_id: int, owner: str, result: dict[str, Any], *, recorded: bool,
+                 late_by: float | None, penalty: float | None, feedback: str = "") -> bool:
+        """Store the result of a leased job and mark it done, in one transaction; False (and
+        nothing stored) when the lease was lost to another worker."""
+        with self.transaction() as db:
+            row = db.execute("SELECT * FROM jobs WHERE id = ? AND lease_owner = ? AND state = "
+                             "'running'", (job_id, owner)).fetchone()
+            if row is None:
+                return False
+            score = sum(float(p["points"]) for p in result.get("parts", []))
+            top = sum(float(p["max_points"]) for p in result.get("parts", []))
+            db.execute("INSERT INTO results (job_id, version_id, status, score, max_score, "
+                       "late_by, penalty, recorded, feedback, graded_at, result) VALUES "
+                       "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                       (job_id, row["version_id"], str(result.get("status", "")), score, top,
+                        late_by, penalty, int(recorded), feedback, now_iso(),
+                        json.dumps(result, sort_keys=True)))
+            db.execute("UPDATE jobs SET state = 'done', finished_at = ?, lease_until = NULL "
+                       "WHERE id = ?", (now_iso(), job_id))
+            return True
+
+    def job(self, job_id: int) -> Job | None:
+        rows = self._rows("SELECT * FROM jobs WHERE id = ?", (job_id,))
+        return _job(rows[0]) if rows else None
+
+    def latest_job(self, version_id: int) -> Job | None:
+        rows = self._rows("SELECT * FROM jobs WHERE version_id = ? ORDER BY id DESC LIMIT 1",
+                          (version_id,))
+        return _job(rows[0]) if rows else None
+
+    def queue_position(self, version_id: int) -> int | None:
+        """1 for the next job to be graded; None when the version has no queued job."""
+        rows = self._rows("SELECT id FROM jobs WHERE version_id = ? AND state = 'queued' "
+                          "ORDER BY id LIMIT 1", (version_id,))
+        if not rows:
+            return None
+        ahead = self._rows("SELECT COUNT(*) AS n FROM jobs WHERE state = 'queued' AND id < ?",
+                           (rows[0]["id"],))
+        return int(ahead[0]["n"]) + 1
+
+    def queue_counts(self) -> dict[str, int]:
+        rows = self._rows("SELECT state, COUNT(*) AS n FROM jobs GROUP BY state")
+        return {r["state"]: int(r["n"]) for r in rows}
+
+    # ------------------------------------------------------------------ results
+    def result(self, version_id: int) -> StoredResult | None:
+        """The latest result of a version, or None."""
+        rows = self._rows("SELECT * FROM results WHERE version_id = ? ORDER BY id DESC "
+                          "LIMIT 1", (version_id,))
+        return _result(rows[0]) if rows else None
+
+    def results_since(self, assignment: str, since: str) -> int:
+        """How many results of ``assignment`` were stored after the instant ``since``."""
+        rows = self._rows("SELECT COUNT(*) AS n FROM results r JOIN versions v ON "
+                          "v.id = r.version_id WHERE v.assignment = ? AND r.graded_at > ?",
+                          (assignment, since))
+        return int(rows[0]["n"])
+
+    def set_feedback(self, job_id: int, path: str) -> None:
+        with self.transaction() as db:
+            db.execute("UPDATE results SET feedback = ? WHERE job_id = ?", (path, job_id))
+
+    def state(self, version: Any) -> str:
+        """``queued``, ``grading``, ``graded``, ``error`` or ``superseded`` (a newer version
+        came before this one was graded)."""
+        job = self.latest_job(version.id)
+        if job is not None and job.state == "queued":
+            return "queued"
+        if job is not None and job.state == "running":
+            return "grading"
+        if self.result(version.id) is not None:
+            return "graded"
+        if job is not None and job.state == "error":
+            return "error"
+        return "superseded"
+
+
+def _fail(db: Connection, job_id: int, why: str) -> None:
+    db.execute("UPDATE jobs SET state = 'error', error = ?, finished_at = ?, lease_owner = NULL, "
+               "lease_until = NULL WHERE id = ?", (why, now_iso(), job_id))
+
+
+def gave_up(error: str) -> str:
+    """The sentence of a job that failed :data:`MAX_ATTEMPTS` times.
+
+    >>> gave_up("the kernel could not start")[:62]
+    'the grader failed 3 times on this version (last: the kernel co'
+    """
+    last = f" (last: {error})" if error else ""
+    return (f"the grader failed {MAX_ATTEMPTS} times on this version{last}; the instructor can "
+            "regrade it")
+
+
+def owner_name() -> str:
+    """A lease owner naming this process: ``<host>:<pid>:<start time>``."""
+    return f"{os.uname().nodename}:{os.getpid()}:{_START}"
+
+
+_START = f"{time.time():.6f}"
+
+
+def owner_alive(owner: str | None) -> bool:
+    """Whether the process named by a lease owner may still run: a pid of this host that is
+    alive (another process may have reused it: that lease then waits for its expiry), or this
+    very process when the start time matches; another host's lease is left to expire."""
+    if not owner:
+        return False
+    host, _, rest = owner.partition(":")
+    pid_text, _, started = rest.partition(":")
+    if host != os.uname().nodename or not pid_text.isdigit():
+        return True  # another machine's lease: let it expire instead
+    pid = int(pid_text)
+    if pid == os.getpid():
+        return started == _START
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _job(row: Row) -> Job:
+    return Job(row["id"], row["version_id"], row["state"], row["attempts"], row["lease_owner"],
+               row["error"])
+
+
+def _result(row: Row) -> StoredResult:
+    return StoredResult(row["job_id"], row["version_id"], row["status"], row["score"],
+                        row["max_score"], row["late_by"], row["penalty"], bool(row["recorded"]),
+                        row["feedback"], row["graded_at"], json.loads(row["result"]))

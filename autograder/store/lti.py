@@ -1,0 +1,181 @@
+"""What LTI 1.3 needs kept (a part of :class:`Store`):
+
+- ``lti_platforms``: one row per (issuer, client id) as ``lti register`` gave it;
+- ``lti_kv``: what a launch keeps between its login and its launch (state, nonce, launch
+  data), with an expiry; a nonce is taken out when it is used, so it is good once;
+- ``lti_users``: an LTI user (issuer, ``sub``) is this roster student;
+- ``lti_links``: a resource link (issuer, deployment, link id) is this assignment, with its
+  AGS line item and the scopes the platform granted;
+- ``lti_link_users``: who launched which link (their scores go to its line item);
+- ``lti_contexts``: a course on the platform and its NRPS memberships URL;
+- ``lti_scores``: one score to post per graded result, until the platform accepts it.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+from ..utc import now_iso
+
+
+class LtiRecords:
+    """The ``lti_*`` tables."""
+
+    # ------------------------------------------------------------------ platforms
+    def save_platform(self, issuer: str, client_id: str, deployment_ids: tuple[str, ...],
+                      login_url: str, token_url: str, jwks_url: str, audience: str) -> None:
+        with self.transaction() as db:
+            db.execute("INSERT OR REPLACE INTO lti_platforms VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                       (issuer, client_id, json.dumps(list(deployment_ids)), login_url,
+                        token_url, jwks_url, audience, now_iso()))
+
+    def lti_platforms(self, issuer: str | None = None,
+                      client_id: str | None = None) -> list[dict[str, Any]]:
+        """Registered platforms (all, or the one of ``issuer`` and ``client_id``), with
+        ``deployment_ids`` as a tuple."""
+        if issuer is None:
+            rows = self._rows("SELECT * FROM lti_platforms ORDER BY issuer, client_id")
+        else:
+            rows = self._rows("SELECT * FROM lti_platforms WHERE issuer = ? AND client_id = ?",
+                              (issuer, client_id))
+        return [{**dict(r), "deployment_ids": tuple(json.loads(r["deployment_ids"]))}
+                for r in rows]
+
+    # ------------------------------------------------------------------ launch state
+    def kv_set(self, key: str, value: Any, lifetime: float) -> None:
+        """Keep ``value`` (JSON) under ``key`` for ``lifetime`` seconds; expired keys go."""
+        now = time.time()
+        with self.transaction() as db:
+            db.execute("DELETE FROM lti_kv WHERE expires < ?", (now,))
+            db.execute("INSERT OR REPLACE INTO lti_kv VALUES (?, ?, ?)",
+                       (key, json.dumps(value), now + lifetime))
+
+    def kv_get(self, key: str) -> Any:
+        rows = self._rows("SELECT value FROM lti_kv WHERE key = ? AND expires >= ?",
+                          (key, time.time()))
+        return json.loads(rows[0]["value"]) if rows else None
+
+    def kv_take(self, key: str) -> bool:
+        """True once for a key that was set and has not expired: the row is deleted in the
+        same statement, so two requests racing with one nonce cannot both have it."""
+        with self.transaction() as db:
+            cur = db.execute("DELETE FROM lti_kv WHERE key = ? AND expires >= ?",
+                             (key, time.time()))
+            return cur.rowcount == 1
+
+    # ------------------------------------------------------------------ users
+    def lti_student(self, issuer: str, sub: str) -> str | None:
+        """The roster student linked to the LTI user, or None."""
+        rows = self._rows("SELECT student FROM lti_users WHERE issuer = ? AND sub = ?",
+                          (issuer, sub))
+        return rows[0]["student"] if rows else None
+
+    def link_lti_user(self, issuer: str, sub: str, student: str) -> None:
+        """The LTI user is ``student`` (a first link is kept: never moved to another)."""
+        with self.transaction() as db:
+            db.execute("INSERT OR IGNORE INTO lti_users VALUES (?, ?, ?, ?)",
+                       (issuer, sub, student, now_iso()))
+
+    def lti_users_of(self, student: str) -> list[tuple[str, str]]:
+        """The ``(issuer, sub)`` pairs linked to ``student``."""
+        return [(r["issuer"], r["sub"]) for r in self._rows(
+            "SELECT issuer, sub FROM lti_users WHERE student = ?", (student,))]
+
+    # ------------------------------------------------------------------ links and contexts
+    def lti_link(self, issuer: str, deployment_id: str, link_id: str) -> dict[str, Any] | None:
+        rows = self._rows("SELECT * FROM lti_links WHERE issuer = ? AND deployment_id = ? AND "
+                          "link_id = ?", (issuer, deployment_id, link_id))
+        return dict(rows[0]) if rows else None
+
+    def save_lti_link(self, issuer: str, client_id: str, deployment_id: str, link_id: str,
+                      assignment: str, context_id: str, lineitem: str, lineitems: str,
+                      scopes: list[str]) -> None:
+        with self.transaction() as db:
+            db.execute("INSERT OR REPLACE INTO lti_links VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                       (issuer, client_id, deployment_id, link_id, assignment, context_id,
+                        lineitem, lineitems, json.dumps(scopes), now_iso()))
+
+    def save_lti_context(self, issuer: str, client_id: str, deployment_id: str,
+                         context_id: str, title: str, memberships_url: str) -> None:
+        with self.transaction() as db:
+            db.execute("INSERT OR REPLACE INTO lti_contexts VALUES (?, ?, ?, ?, ?, ?, ?)",
+                       (issuer, client_id, deployment_id, context_id, title, memberships_url,
+                        now_iso()))
+
+    def lti_contexts(self) -> list[dict[str, Any]]:
+        """The platform courses that sent a roster service URL, the newest first."""
+        return [dict(r) for r in self._rows(
+            "SELECT * FROM lti_contexts WHERE memberships_url != '' ORDER BY updated_at DESC")]
+
+    def note_link_user(self, issuer: str, deployment_id: str, link_id: str, sub: str) -> None:
+        """The LTI user launched that link (so their scores go to its line item)."""
+        with self.transaction() as db:
+            db.execute("INSERT OR IGNORE INTO lti_link_users VALUES (?, ?, ?, ?)",
+                       (issuer, deployment_id, link_id, sub))
+
+    # ------------------------------------------------------------------ scores
+    def score_targets(self, assignment: str, student: str) -> list[tuple[str, str, str, str]]:
+        """``(issuer, client_id, lineitem, sub)`` for each line item the student's score of
+        ``assignment`` goes to."""
+        rows = self._rows(
+            "SELECT DISTINCT l.issuer, l.client_id, l.lineitem, u.sub FROM lti_users u "
+            "JOIN lti_links l ON l.issuer = u.issuer AND l.assignment = ? "
+            "JOIN lti_link_users lu ON lu.issuer = l.issuer AND lu.deployment_id = "
+            "l.deployment_id AND lu.link_id = l.link_id AND lu.sub = u.sub "
+            "WHERE u.student = ? AND l.lineitem != ''", (assignment, student))
+        return [tuple(r) for r in rows]
+
+    def results_to_post(self) -> list[dict[str, Any]]:
+        """Recorded results of students linked to an LTI user that have no score queued:
+        ``id, score, max_score, penalty, vid, assignment, student, submitted_at``."""
+        return [dict(r) for r in self._rows(
+            "SELECT r.id, r.score, r.max_score, r.penalty, v.id AS vid, v.assignment, "
+            "v.student, v.submitted_at FROM results r JOIN versions v ON v.id = r.version_id "
+            "WHERE r.recorded = 1 AND v.student IN (SELECT student FROM lti_users) AND NOT "
+            "EXISTS (SELECT 1 FROM lti_scores s WHERE s.result_id = r.id)")]
+
+    def queue_score(self, result_id: int, issuer: str, client_id: str, lineitem: str, sub: str,
+                    assignment: str, student: str, given: float, maximum: float,
+                    timestamp: str) -> bool:
+        """Queue one score to post (once per result and line item); the user's older pending
+        scores on that line item are superseded. True when it was new."""
+        with self.transaction() as db:
+            cur = db.execute(
+                "INSERT OR IGNORE INTO lti_scores (result_id, issuer, client_id, lineitem, "
+                "sub, assignment, student, score_given, score_maximum, timestamp, state) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'pending')",
+                (result_id, issuer, client_id, lineitem, sub, assignment, student, given,
+                 maximum, timestamp))
+            if not cur.rowcount:
+                return False
+            db.execute("UPDATE lti_scores SET state = 'superseded' WHERE state = 'pending' AND "
+                       "lineitem = ? AND sub = ? AND id < ?", (lineitem, sub, cur.lastrowid))
+            return True
+
+    def scores_due(self, now: float) -> list[dict[str, Any]]:
+        """Pending scores whose retry time has come, with their link's granted ``scopes``."""
+        return [dict(r) for r in self._rows(
+            "SELECT s.*, l.scopes FROM lti_scores s JOIN lti_links l ON l.issuer = s.issuer "
+            "AND l.lineitem = s.lineitem WHERE s.state = 'pending' AND s.next_try <= ? "
+            "GROUP BY s.id ORDER BY s.id", (now,))]
+
+    def score_failed(self, score_id: int, next_try: float, why: str) -> None:
+        with self.transaction() as db:
+            db.execute("UPDATE lti_scores SET attempts = attempts + 1, next_try = ?, "
+                       "last_error = ? WHERE id = ?", (next_try, why, score_id))
+
+    def score_sent(self, score_id: int) -> None:
+        with self.transaction() as db:
+            db.execute("UPDATE lti_scores SET state = 'sent', attempts = attempts + 1, "
+                       "last_error = '', sent_at = ? WHERE id = ?", (now_iso(), score_id))
+
+    def lti_scores(self, assignment: str | None = None) -> list[dict[str, Any]]:
+        """The queued scores (of ``assignment``, or all), newest first."""
+        if assignment is None:
+            rows = self._rows("SELECT * FROM lti_scores ORDER BY id DESC")
+        else:
+            rows = self._rows("SELECT * FROM lti_scores WHERE assignment = ? ORDER BY id DESC",
+                              (assignment,))
+        return [dict(r) for r in rows]

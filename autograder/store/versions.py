@@ -1,0 +1,233 @@
+"""Hand-ins: every version stored once, the release times they are checked against, and the
+versions the instructor moved aside.
+
+The graded version of a student is the latest by submission time, compared at the zip
+format's two-second resolution (a time read from a zip member or a Moodle worksheet is never
+finer), then the order of arrival.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from typing import Any
+
+from ..errors import CourseError
+from ..utc import from_iso, iso, now_iso
+from .database import Connection, Row
+from .files import StoreFull, durable_write, sync_dir
+
+#: Versions that count: every stored one but those ``drop-version`` moved aside.
+LIVE = "id NOT IN (SELECT version_id FROM dropped)"
+#: Seconds in one step of the graded-version order (the zip format's time resolution).
+TIME_STEP = 2
+
+
+@dataclass(frozen=True)
+class Version:
+    """One stored hand-in."""
+
+    id: int
+    assignment: str
+    student: str
+    sha256: str
+    size: int
+    file: str  # relative to the course directory
+    submitted_at: str  # UTC, utc.iso's form: the time that counts for lateness
+    time_from: str
+    received_at: str  # the store's clock when it arrived
+    via: str  # web | api | collect | import
+    origin: str
+
+    @property
+    def submitted(self) -> datetime:
+        return from_iso(self.submitted_at)
+
+
+class VersionRecords:
+    """The ``versions``, ``releases`` and ``dropped`` tables (a part of :class:`Store`)."""
+
+    root: Any
+
+    # ------------------------------------------------------------------ releases
+    def record_release(self, assignment: str, student: str) -> None:
+        """The first release time of ``student``'s variant (kept on a re-release)."""
+        with self.transaction() as db:
+            db.execute("INSERT OR IGNORE INTO releases VALUES (?, ?, ?)",
+                       (assignment, student, now_iso()))
+
+    def released_at(self, assignment: str, student: str) -> datetime | None:
+        rows = self._rows("SELECT released_at FROM releases WHERE assignment = ? AND "
+                          "student = ?", (assignment, student))
+        return from_iso(rows[0]["released_at"]) if rows else None
+
+    # ------------------------------------------------------------------ versions
+    def version_file(self, assignment: str, student: str, sha256: str) -> str:
+        return f"submitted/{student}/{assignment}/versions/{sha256}.ipynb"
+
+    def add_version(self, assignment: str, student: str, data: bytes, submitted: datetime,
+                    time_from: str, via: str, origin: str, *,
+                    enqueue: bool = True) -> tuple[Version, bool]:
+        """Store one hand-in; ``(version, new)``. The same bytes again return the first
+        version (``new`` False) and keep its time, live or dropped. ``enqueue``: a job to
+        grade it, while older versions' queued jobs of the same student are superseded. The
+        bytes are durable before the row commits; a full disk stores neither
+        (:class:`StoreFull`)."""
+        sha = hashlib.sha256(data).hexdigest()
+        found = self._by_sha(assignment, student, sha)
+        if found is not None:
+            return found, False
+        rel = self.version_file(assignment, student, sha)
+        target = self.root / rel
+        wrote = not (target.exists() and target.read_bytes() == data)
+        if wrote:
+            durable_write(target, data)
+        when = submitted.astimezone(UTC).replace(microsecond=0)
+        try:
+            return self._insert_version(assignment, student, sha, len(data), rel, when,
+                                        time_from, via, origin, enqueue)
+        except StoreFull:
+            # No row, so no file either (unless a concurrent hand-in of the same bytes
+            # committed its row meanwhile: then the file is theirs).
+            if wrote and self._by_sha(assignment, student, sha) is None:
+                with contextlib.suppress(OSError):
+                    target.unlink()
+            raise
+
+    def _insert_version(self, assignment: str, student: str, sha: str, size: int, rel: str,
+                        when: datetime, time_from: str, via: str, origin: str,
+                        enqueue: bool) -> tuple[Version, bool]:
+        with self.transaction() as db:
+            again = db.execute("SELECT * FROM versions WHERE assignment = ? AND student = ? "
+                               "AND sha256 = ?", (assignment, student, sha)).fetchone()
+            if again is not None:  # a concurrent hand-in of the same bytes won
+                return version_of(again), False
+            cur = db.execute(
+                "INSERT INTO versions (assignment, student, sha256, size, file, submitted_at, "
+                "submitted_epoch, time_from, received_at, via, origin) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (assignment, student, sha, size, rel, iso(when), when.timestamp(),
+                 time_from, now_iso(), via, origin))
+            vid = cur.lastrowid
+            if enqueue:
+                current = current_row(db, assignment, student)
+                if current is not None and current["id"] == vid:
+                    db.execute("UPDATE jobs SET state = 'superseded', finished_at = ? WHERE "
+                               "state = 'queued' AND version_id IN (SELECT id FROM versions "
+                               "WHERE assignment = ? AND student = ? AND id != ?)",
+                               (now_iso(), assignment, student, vid))
+                    db.execute("INSERT INTO jobs (version_id, state, created_at) VALUES "
+                               "(?, 'queued', ?)", (vid, now_iso()))
+            row = db.execute("SELECT * FROM versions WHERE id = ?", (vid,)).fetchone()
+        return version_of(row), True
+
+    def _by_sha(self, assignment: str, student: str, sha: str) -> Version | None:
+        rows = self._rows("SELECT * FROM versions WHERE assignment = ? AND student = ? AND "
+                          "sha256 = ?", (assignment, student, sha))
+        return version_of(rows[0]) if rows else None
+
+    def version(self, vid: int) -> Version | None:
+        rows = self._rows("SELECT * FROM versions WHERE id = ?", (vid,))
+        return version_of(rows[0]) if rows else None
+
+    def versions(self, assignment: str | None = None,
+                 student: str | None = None) -> list[Version]:
+        """Stored versions, oldest submission first (the graded one of a student is last)."""
+        where, args = _filter(assignment, student, live=True)
+        rows = self._rows(f"SELECT * FROM versions {where} ORDER BY "
+                          f"CAST(submitted_epoch / {TIME_STEP} AS INTEGER), id", args)
+        return [version_of(r) for r in rows]
+
+    def current(self, assignment: str, student: str) -> Version | None:
+        """The version that counts: the latest by submission time (two-second resolution),
+        then the last to arrive."""
+        with self._connect() as db:
+            row = current_row(db, assignment, student)
+        return version_of(row) if row is not None else None
+
+    def students_with_versions(self, assignment: str | None = None) -> list[str]:
+        where, args = _filter(assignment, None, live=True)
+        return [r["student"] for r in self._rows(
+            f"SELECT DISTINCT student FROM versions {where} ORDER BY student", args)]
+
+    def handed_in(self) -> set[tuple[str, str]]:
+        """Every (assignment, student) with a stored version."""
+        return {(r["assignment"], r["student"]) for r in self._rows(
+            f"SELECT DISTINCT assignment, student FROM versions WHERE {LIVE}")}
+
+    def version_files(self) -> list[str]:
+        """The file of every stored version, live or dropped (relative to the course)."""
+        return [r["file"] for r in self._rows("SELECT file FROM versions")]
+
+    def read_bytes(self, version: Version) -> bytes:
+        return (self.root / version.file).read_bytes()
+
+    def drop_version(self, assignment: str, student: str, vid: int) -> tuple[Version, Version]:
+        """Move version ``vid`` aside (``submitted/<student>/<A>/dropped/``; the file is kept,
+        the row stays); ``(the dropped version, the graded one now)``. The graded one now gets
+        a queued job (the server grades it; ``grade`` records it). CourseError for a version
+        that is not the student's, already dropped, or their only one."""
+        live = {v.id: v for v in self.versions(assignment, student)}
+        if vid not in live:
+            raise CourseError(f"{student} has no stored version {vid} of {assignment} (see "
+                              f"versions {assignment} --student {student})")
+        if len(live) == 1:
+            raise CourseError(f"version {vid} is {student}'s only version of {assignment}: "
+                              "dropping it would leave nothing to grade")
+        old = live[vid]
+        rel = f"submitted/{student}/{assignment}/dropped/{old.sha256}.ipynb"
+        (self.root / rel).parent.mkdir(parents=True, exist_ok=True)
+        with self.transaction() as db:
+            os.replace(self.root / old.file, self.root / rel)
+            try:
+                sync_dir((self.root / rel).parent)
+                db.execute("INSERT INTO dropped VALUES (?, ?, ?)", (vid, now_iso(), old.file))
+                db.execute("UPDATE versions SET file = ? WHERE id = ?", (rel, vid))
+                db.execute("UPDATE jobs SET state = 'superseded', finished_at = ? WHERE "
+                           "state = 'queued' AND version_id = ?", (now_iso(), vid))
+                now = current_row(db, assignment, student)
+                queued = db.execute("SELECT 1 FROM jobs WHERE version_id = ? AND state = "
+                                    "'queued'", (now["id"],)).fetchone()
+                if vid == max(live.values(), key=graded_order).id and queued is None:
+                    db.execute("INSERT INTO jobs (version_id, state, created_at) VALUES "
+                               "(?, 'queued', ?)", (now["id"], now_iso()))
+            except BaseException:
+                os.replace(self.root / rel, self.root / old.file)  # nothing changed
+                raise
+        return self.version(vid), version_of(now)
+
+
+# ---------------------------------------------------------------------- rows
+def _filter(assignment: str | None, student: str | None, *,
+            live: bool = False) -> tuple[str, tuple]:
+    clauses, args = [LIVE] if live else [], []
+    if assignment is not None:
+        clauses.append("assignment = ?")
+        args.append(assignment)
+    if student is not None:
+        clauses.append("student = ?")
+        args.append(student)
+    return ("WHERE " + " AND ".join(clauses)) if clauses else "", tuple(args)
+
+
+def current_row(db: Connection, assignment: str, student: str) -> Row | None:
+    """The graded version's row (see the module docstring), in an open connection."""
+    return db.execute(f"SELECT * FROM versions WHERE assignment = ? AND student = ? AND {LIVE} "
+                      f"ORDER BY CAST(submitted_epoch / {TIME_STEP} AS INTEGER) DESC, id DESC "
+                      "LIMIT 1", (assignment, student)).fetchone()
+
+
+def graded_order(v: Version) -> tuple[int, int]:
+    """The graded-version order of :func:`current_row`: submission time (two seconds), then
+    id."""
+    return int(v.submitted.timestamp() // TIME_STEP), v.id
+
+
+def version_of(row: Row) -> Version:
+    return Version(row["id"], row["assignment"], row["student"], row["sha256"], row["size"],
+                   row["file"], row["submitted_at"], row["time_from"], row["received_at"],
+                   row["via"], row["origin"])
+
