@@ -228,7 +228,7 @@ def _one_time_form(db: Any) -> None:
 
     for table, columns in TIME_COLUMNS.items():
         for column in columns:
-            rows = db.execute(f"SELECT rowid, {column} AS t FROM {table} WHERE {column} "
+            rows = db.execute(f"SELECT rowid AS rid, {column} AS t FROM {table} WHERE {column} "
                               f"IS NOT NULL AND {column} != ''").fetchall()
             for row in rows:
                 try:
@@ -237,7 +237,7 @@ def _one_time_form(db: Any) -> None:
                     continue  # not an instant: left as it was, never guessed
                 if fixed != row["t"]:
                     db.execute(f"UPDATE {table} SET {column} = ? WHERE rowid = ?",
-                               (fixed, row["rowid"]))
+                               (fixed, row["rid"]))
 
 
 MIGRATIONS: tuple[Migration, ...] = (

@@ -1,0 +1,198 @@
+"""The store's schema versions: every migration opens a course made by the version before it,
+a course newer than the code is refused untouched, and a migration is all or nothing.
+
+The course of schema 0 is a committed file (``fixtures/schema0-course.db``) made by the
+release of 23 December 2026 (``fixtures/make_schema0_course.py`` says how), so these tests
+read what that code really wrote, not what today's code thinks it wrote.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import sqlite3  # the tests of the store's own schema read the file as SQLite itself does
+import threading
+from pathlib import Path
+
+import pytest
+
+from autograder.store import Store, database, migrations
+from autograder.store.database import SchemaTooNew
+from autograder.store.migrations import MIGRATIONS, SCHEMA_VERSION, TIME_COLUMNS
+
+FIXTURE = Path(__file__).parent / "fixtures" / "schema0-course.db"
+ONE_FORM = re.compile(r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ$")
+#: The rows ``make_schema0_course.py`` wrote, table by table.
+SCHEMA0_ROWS = {"versions": 3, "jobs": 3, "results": 1, "releases": 2, "tokens": 2,
+                "attempts": 1, "policies": 1, "meta": 1, "dropped": 1, "lti_platforms": 1,
+                "lti_kv": 1, "lti_users": 1, "lti_links": 1, "lti_link_users": 1,
+                "lti_contexts": 1, "lti_scores": 1}
+
+
+def _raw(path: Path) -> sqlite3.Connection:
+    db = sqlite3.connect(path)
+    db.row_factory = sqlite3.Row
+    return db
+
+
+def _schema0(tmp_path: Path) -> Path:
+    root = tmp_path / "course"
+    root.mkdir()
+    shutil.copyfile(FIXTURE, root / "course.db")
+    return root
+
+
+def _at_schema(root: Path, number: int) -> None:
+    """A course whose schema is ``number``: the migrations up to it, as the code of that
+    version ran them."""
+    root.mkdir(parents=True, exist_ok=True)
+    db = _raw(root / "course.db")
+    try:
+        for step in MIGRATIONS[:number]:
+            for statement in step.statements:
+                db.execute(statement)
+            if step.after is not None:
+                step.after(db)
+            db.execute(f"PRAGMA user_version = {step.number}")
+        db.commit()
+    finally:
+        db.close()
+
+
+def test_the_fixture_is_what_the_release_before_schema_versions_wrote() -> None:
+    db = _raw(FIXTURE)
+    try:
+        assert db.execute("PRAGMA user_version").fetchone()[0] == 0
+        stamps = [r[0] for r in db.execute("SELECT received_at FROM versions")]
+        links = [r[0] for r in db.execute("SELECT updated_at FROM lti_links")]
+    finally:
+        db.close()
+    # the three forms the issue names: ...Z to the microsecond, and +00:00
+    assert all(re.search(r"\.\d{6}Z$", s) for s in stamps), stamps
+    assert links == ["2014-11-20T08:00:00+00:00"]
+
+
+def test_migration_1_opens_a_course_of_schema_0_and_keeps_every_row(tmp_path) -> None:
+    root = _schema0(tmp_path)
+    store = Store(root)
+    assert store.schema_version() == SCHEMA_VERSION
+    for table, n in SCHEMA0_ROWS.items():
+        assert store.inspect(f"SELECT COUNT(*) AS n FROM {table}") == [{"n": n}], table
+    # and the named functions read them as the old code wrote them
+    current = store.current("transmission", "ann")
+    assert current is not None and current.origin == "canvas.zip:ann_12_34_nb.ipynb"
+    assert current.submitted_at == "2014-11-21T10:00:00Z"
+    assert [v.student for v in store.versions("transmission")] == ["bob", "ann"]  # one dropped
+    result = store.result(current.id)
+    assert (result.score, result.max_score, result.penalty) == (4.0, 6.0, 0.5)
+    assert store.token_generation("student", "ann") == 1
+    assert store.token_generation("instructor", "") == 1
+    assert store.feedback_policy("transmission") == ("hints", "full")
+    assert store.meta("created") == "2014-11-20T08:00:00Z"
+    assert store.lti_student("https://lms.example", "sub-ann") == "ann"
+    assert store.lti_platforms()[0]["deployment_ids"] == ("dep-1",)
+    assert store.lti_link("https://lms.example", "dep-1", "link-1")["lineitem"] == (
+        "https://lms.example/li/1")
+
+
+def test_migration_2_brings_every_stored_instant_to_one_form(tmp_path) -> None:
+    root = tmp_path / "c"
+    _at_schema(root, 1)
+    db = _raw(root / "course.db")
+    db.execute("INSERT INTO versions (assignment, student, sha256, size, file, submitted_at, "
+               "submitted_epoch, time_from, received_at, via, origin) VALUES ('a', 'ann', 'x', "
+               "1, 'f', '2014-11-21T09:00:00Z', 0, 't', '2014-11-21T09:00:01.999999Z', 'web', "
+               "'o')")
+    db.execute("INSERT INTO lti_users VALUES ('iss', 'sub', 'ann', '2014-11-21T10:00:00+01:00')")
+    db.execute("INSERT INTO meta VALUES ('note', 'not a time: kept')")
+    db.execute("INSERT INTO policies VALUES ('a', 'none', 'full', 'yesterday')")
+    db.commit()
+    db.close()
+    store = Store(root)
+    assert store.schema_version() == SCHEMA_VERSION
+    row = store.inspect("SELECT submitted_at, received_at FROM versions")[0]
+    # truncated to the second, never rounded up past the instant it records
+    assert row == {"submitted_at": "2014-11-21T09:00:00Z", "received_at": "2014-11-21T09:00:01Z"}
+    assert store.inspect("SELECT linked_at FROM lti_users") == [
+        {"linked_at": "2014-11-21T09:00:00Z"}]  # +01:00 read as the instant it names
+    # text that is no instant is left as it was: nothing is guessed
+    assert store.inspect("SELECT changed_at FROM policies") == [{"changed_at": "yesterday"}]
+    assert store.meta("note") == "not a time: kept"
+
+
+def test_after_migration_every_time_column_holds_one_form(tmp_path) -> None:
+    store = Store(_schema0(tmp_path))
+    seen = 0
+    for table, columns in TIME_COLUMNS.items():
+        for column in columns:
+            for row in store.inspect(f"SELECT {column} AS t FROM {table} WHERE {column} IS NOT "
+                                     f"NULL AND {column} != ''"):
+                assert ONE_FORM.match(row["t"]), (table, column, row["t"])
+                seen += 1
+    assert seen >= 20  # the fixture's rows were read, not an empty store
+
+
+def test_every_migration_has_its_test_and_the_numbers_follow_each_other() -> None:
+    assert [m.number for m in MIGRATIONS] == list(range(1, len(MIGRATIONS) + 1))
+    names = set(globals())
+    for m in MIGRATIONS:
+        assert any(n.startswith(f"test_migration_{m.number}_") for n in names), (
+            f"migration {m.number} has no test_migration_{m.number}_... in this file")
+
+
+def test_a_course_newer_than_the_code_is_refused_and_left_untouched(tmp_path) -> None:
+    root = tmp_path / "c"
+    Store(root)
+    db = _raw(root / "course.db")
+    db.execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
+    db.commit()
+    db.close()
+    before = (root / "course.db").read_bytes()
+    with pytest.raises(SchemaTooNew, match=rf"has schema {SCHEMA_VERSION + 1}, newer than "
+                       rf"this release knows \({SCHEMA_VERSION}\).*nothing was changed"):
+        Store(root)
+    assert (root / "course.db").read_bytes() == before
+
+
+def test_a_course_at_the_code_s_own_schema_opens_as_it_is(tmp_path) -> None:
+    root = tmp_path / "c"
+    Store(root).set_meta("k", "v")
+    before = (root / "course.db").read_bytes()
+    assert Store(root).meta("k") == "v"
+    assert Store(root).schema_version() == SCHEMA_VERSION
+    assert (root / "course.db").read_bytes() == before  # no migration ran again
+
+
+def test_a_failing_migration_changes_nothing(tmp_path, monkeypatch) -> None:
+    root = _schema0(tmp_path)
+    broken = migrations.Migration(SCHEMA_VERSION + 1, "a broken one", (
+        "CREATE TABLE half_made (x)", "INSERT INTO no_such_table VALUES (1)"))
+    monkeypatch.setattr(database, "MIGRATIONS", MIGRATIONS + (broken,))
+    monkeypatch.setattr(database, "SCHEMA_VERSION", SCHEMA_VERSION + 1)
+    with pytest.raises(sqlite3.OperationalError, match="no_such_table"):
+        Store(root)
+    monkeypatch.undo()
+    store = Store(root)  # the good migrations were kept, the broken one left no trace
+    assert store.schema_version() == SCHEMA_VERSION
+    assert store.inspect("SELECT name FROM sqlite_master WHERE name = 'half_made'") == []
+
+
+def test_two_processes_opening_an_old_course_at_once_migrate_it_once(tmp_path) -> None:
+    root = _schema0(tmp_path)
+    errors: list[BaseException] = []
+
+    def open_it() -> None:
+        try:
+            Store(root)
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=open_it) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=120)
+    assert not errors, errors
+    store = Store(root)
+    assert store.schema_version() == SCHEMA_VERSION
+    assert store.inspect("SELECT COUNT(*) AS n FROM versions") == [{"n": 3}]
