@@ -36,11 +36,13 @@ from typing import Any
 
 from .course import Course, CourseError, Layout, check_student_id, write_json
 from .settings import LATE_POLICY
-from .utc import iso  # noqa: F401 -- re-exported: the course's one time form
+from .utc import (  # noqa: F401 -- STAMP_FORMAT re-exported
+    STAMP_FORMAT,
+    from_stamp,
+    iso,  # noqa: F401 -- re-exported: the course's one time form
+)
 
 DAY = 86_400
-#: nbgrader's ``timestamp.txt`` format (``nbgrader.utils.parse_utc`` reads it back).
-STAMP_FORMAT = "%Y-%m-%d %H:%M:%S.%f UTC"
 
 
 def parse_time(text: str, what: str = "time", tz: str | None = None) -> datetime:
@@ -225,14 +227,7 @@ def read_stamp(folder: Path) -> datetime | None:
     path = Path(folder) / "timestamp.txt"
     if not path.exists():
         return None
-    text = path.read_text().strip()
-    try:
-        return datetime.strptime(text, STAMP_FORMAT).replace(tzinfo=UTC)
-    except ValueError:
-        try:
-            return parse_time(text)
-        except CourseError:
-            return None
+    return from_stamp(path.read_text())
 
 
 @dataclass(frozen=True)

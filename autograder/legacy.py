@@ -12,7 +12,7 @@ import json
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING
 
-from .deadlines import parse_time, read_stamp
+from .utc import from_iso, from_stamp, now_iso
 
 if TYPE_CHECKING:
     from .course import Course
@@ -39,7 +39,7 @@ def import_legacy(course: Course, store: Store) -> int:
             for e in entries:
                 path = folder / "versions" / str(e.get("file", ""))
                 if path.is_file():
-                    when = parse_time(e["submitted_at"])
+                    when = from_iso(e["submitted_at"])
                     _, new = store.add_version(assignment, student, path.read_bytes(), when,
                                                f"{e.get('time_from', '')} (imported)",
                                                "import", str(e.get("origin", path)),
@@ -48,7 +48,8 @@ def import_legacy(course: Course, store: Store) -> int:
             index.rename(index.with_name("index.json.imported"))
         current = folder / f"{assignment}.ipynb"
         if current.is_file():
-            when = read_stamp(folder)
+            stamp = folder / "timestamp.txt"
+            when = from_stamp(stamp.read_text()) if stamp.is_file() else None
             source = "its timestamp.txt (imported)"
             if when is None:
                 when = datetime.fromtimestamp(current.stat().st_mtime, UTC)
@@ -56,5 +57,5 @@ def import_legacy(course: Course, store: Store) -> int:
             _, new = store.add_version(assignment, student, current.read_bytes(), when, source,
                                        "import", str(current), enqueue=False)
             added += new
-    store.set_meta(_DONE, datetime.now(UTC).isoformat(timespec="seconds"))
+    store.set_meta(_DONE, now_iso())
     return added

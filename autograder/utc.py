@@ -7,6 +7,9 @@ from __future__ import annotations
 
 from datetime import UTC, datetime
 
+#: nbgrader's ``timestamp.txt`` form (``nbgrader.utils.parse_utc`` reads it back).
+STAMP_FORMAT = "%Y-%m-%d %H:%M:%S.%f UTC"
+
 
 def iso(when: datetime) -> str:
     """``2014-11-21T08:00:00Z``: the form the course files, the store and the CLI write.
@@ -39,3 +42,22 @@ def from_iso(text: str) -> datetime:
     if when.tzinfo is None:
         raise ValueError(f"{text!r} is no stored instant: it has no time zone")
     return when.astimezone(UTC)
+
+
+def from_stamp(text: str) -> datetime | None:
+    """The instant of a ``timestamp.txt`` (nbgrader's form, or ISO 8601 with a zone), or None
+    when it is neither.
+
+    >>> from_stamp("2014-11-21 09:00:00.000000 UTC").isoformat()
+    '2014-11-21T09:00:00+00:00'
+    >>> from_stamp("2014-11-21T10:00+01:00").isoformat(), from_stamp("Friday")
+    ('2014-11-21T09:00:00+00:00', None)
+    """
+    text = text.strip()
+    try:
+        return datetime.strptime(text, STAMP_FORMAT).replace(tzinfo=UTC)
+    except ValueError:
+        try:
+            return from_iso(text)
+        except ValueError:
+            return None
