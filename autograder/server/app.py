@@ -29,7 +29,7 @@ from starlette.templating import Jinja2Templates
 from ..course import Course
 from ..execution import Limits
 from ..identity import derived_key
-from ..settings import MAX_SUBMISSION_BYTES
+from ..settings import MAX_SUBMISSION_BYTES, SESSION_SECONDS
 from .workers import Workers
 
 HERE = Path(__file__).parent
@@ -166,7 +166,7 @@ def create_app(course: Course, *, workers: int = 2, sandbox: bool = True,
         middleware=[Middleware(SecurityHeaders),
                     Middleware(SessionMiddleware, secret_key=secret, session_cookie="session",
                                same_site="lax", https_only=base_url.startswith("https://"),
-                               max_age=14 * 24 * 3600)],
+                               max_age=SESSION_SECONDS)],
         exception_handlers={HTTPException: _problem, Exception: _problem},
         lifespan=lifespan,
     )

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import logging
 import math
-import time
 from datetime import UTC, datetime
 
 from starlette.concurrency import run_in_threadpool
@@ -53,33 +52,30 @@ async def read_form(request: Request) -> tuple[bytes, str, dict[str, str]]:
     return data, (upload.filename or "notebook.ipynb")[:120], fields
 
 
-def retry_after(course: Course, student: str) -> int | None:
-    """Seconds until ``student`` may hand in again, or None when under the limit."""
-    since = time.time() - HANDIN_WINDOW
-    times = course.store.attempts_since(student, since)
-    if len(times) < HANDINS_PER_WINDOW:
-        return None
-    oldest = times[len(times) - HANDINS_PER_WINDOW]
-    return max(1, math.ceil(oldest + HANDIN_WINDOW - time.time()))
-
-
-def _attempt(course: Course, student: str, assignment: str, outcome: str) -> None:
-    """Count one hand-in against the rate limit (best effort: a full disk must still get its
-    507, not a 500 from this line)."""
+def _outcome(course: Course, attempt: int, outcome: str) -> None:
+    """Say what became of a counted hand-in (best effort: a full disk must still get its 507,
+    not a 500 from this line; the attempt itself is counted already)."""
     try:
-        course.store.count_attempt(student, assignment, outcome)
+        course.store.attempt_outcome(attempt, outcome)
     except (StoreFull, DatabaseError):
-        log.warning("could not count a hand-in of %s against the rate limit", student)
+        log.warning("could not note the outcome of hand-in attempt %s", attempt)
 
 
 def _store(srv: Server, who: Identity, assignment: str, data: bytes, filename: str,
            via: str, confirmed: bool | None) -> HandIn:
     course = srv.course
-    wait = retry_after(course, who.student)
-    if wait is not None:
+    try:  # checked and counted in one transaction: concurrent hand-ins cannot all pass
+        attempt, wait = course.store.take_attempt(who.student, assignment, HANDINS_PER_WINDOW,
+                                                  HANDIN_WINDOW)
+    except StoreFull as exc:
+        log.error("a hand-in of %s by %s was refused: %s", assignment, who.student, exc)
+        raise Problem(507, f"{exc}. Try again later; your instructor has been told by the "
+                      "server's log.") from None
+    if attempt is None:
+        seconds = max(1, math.ceil(wait))
         raise Problem(429, f"You handed in {HANDINS_PER_WINDOW} times in the last "
-                      f"{HANDIN_WINDOW // 60} minutes: try again in {wait} s.",
-                      {"Retry-After": str(wait)})
+                      f"{HANDIN_WINDOW // 60} minutes: try again in {seconds} s.",
+                      {"Retry-After": str(seconds)})
     try:
         if assignment not in released_to(course, who.student):
             raise Refused(f"{assignment} is not an assignment of yours.", 404)
@@ -87,14 +83,14 @@ def _store(srv: Server, who: Identity, assignment: str, data: bytes, filename: s
                        "the server's clock when it arrived", via, filename, strict=True,
                        replace_graded=confirmed is not False)
     except Refused as exc:
-        _attempt(course, who.student, assignment, f"refused: {exc}")
+        _outcome(course, attempt, f"refused: {exc}")
         raise Problem(exc.status, str(exc)) from None
     except StoreFull as exc:
         log.error("a hand-in of %s by %s was refused: %s", assignment, who.student, exc)
-        _attempt(course, who.student, assignment, "disk full")
+        _outcome(course, attempt, "disk full")
         raise Problem(507, f"{exc}. Try again later; your instructor has been told by the "
                       "server's log.") from None
-    _attempt(course, who.student, assignment, "stored" if done.new else "same bytes")
+    _outcome(course, attempt, "stored" if done.new else "same bytes")
     srv.workers.wake()
     return done
 

@@ -307,7 +307,7 @@ def _land_learner(request: Request, srv, message, claims: dict, assignment: str,
         with _release_lock:
             course.release(assignment, [student])
     student_token(course.store, course.seed, student)  # a token generation to sign in with
-    auth.log_in(request, current(course.store, "student", student))
+    auth.log_in(request, current(course.store, "student", student), via="lti")
     return RedirectResponse(f"/assignments/{assignment}/history", status_code=303)
 
 
@@ -315,7 +315,7 @@ def _sign_in_instructor(request: Request, srv) -> None:
     store = srv.course.store
     if not has_instructor_token(store):
         new_instructor_token(store)  # never printed: the instructor can rotate one later
-    auth.log_in(request, current(store, "instructor"))
+    auth.log_in(request, current(store, "instructor"), via="lti")
 
 
 def _picker(request: Request, srv, launch_id: str) -> Response:

@@ -65,7 +65,7 @@ def login(request: Request) -> Response:
 
 
 def logout(request: Request) -> Response:
-    request.session.clear()
+    auth.log_out(request)
     return RedirectResponse("/signed-out", status_code=303)
 
 

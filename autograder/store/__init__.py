@@ -40,12 +40,12 @@ from .files import StoreFull, durable_write, file_lock, full_disk, sweep, sync_d
 from .jobs import LEASE_SECONDS, MAX_ATTEMPTS, Job, JobRecords, StoredResult, owner_name
 from .lti import LtiRecords
 from .migrations import SCHEMA_VERSION
-from .people import PeopleRecords
+from .people import PeopleRecords, Session
 from .versions import Version, VersionRecords
 
 __all__ = [
     "DB_NAME", "LEASE_SECONDS", "MAX_ATTEMPTS", "SCHEMA_VERSION", "DatabaseError", "Job",
-    "OperationalError", "SchemaTooNew", "Store", "StoreFull", "StoredResult", "Version",
+    "OperationalError", "SchemaTooNew", "Session", "Store", "StoreFull", "StoredResult", "Version",
     "copy_database", "durable_write", "file_lock", "full_disk", "owner_name", "read_only_rows",
     "reading", "sweep", "sync_dir",
 ]

@@ -17,8 +17,9 @@ The tables (what each row means):
 - ``results``: one row per finished job, tied to the version it graded.
 - ``releases``: when each student's variant was released (a hand-in may not predate it).
 - ``dropped``: versions the instructor moved aside (``drop-version``).
-- ``tokens``, ``attempts``, ``policies``, ``meta``: the server's identities, its rate limit,
-  the feedback policy, and course-wide values.
+- ``tokens``, ``sessions``, ``attempts``, ``policies``, ``meta``: the server's identities
+  (link tokens, hashed) and the sessions opened with them, its rate limit, the feedback
+  policy, and course-wide values.
 - ``lti_*``: the LTI 1.3 platforms, launches, users, links, contexts and scores to post.
 
 Every instant stored as text is :func:`autograder.utc.iso`'s form (``2014-11-21T08:00:00Z``);
@@ -204,8 +205,9 @@ CREATE TABLE IF NOT EXISTS lti_scores (
 )
 """
 
-#: Text columns holding instants, per table: migration 2 brings them to one form.
-TIME_COLUMNS = {
+#: Text columns holding instants, per table, as of schema 1: migration 2 brings them to one
+#: form. Frozen with migration 2 (a later table does not exist when it runs).
+_TIME_COLUMNS_1 = {
     "versions": ("submitted_at", "received_at"),
     "jobs": ("created_at", "finished_at"),
     "results": ("graded_at",),
@@ -226,7 +228,7 @@ def _one_time_form(db: Any) -> None:
     three (``...Z`` to the second, ``...Z`` to the microsecond, ``...+00:00``)."""
     from ..utc import from_iso, iso
 
-    for table, columns in TIME_COLUMNS.items():
+    for table, columns in _TIME_COLUMNS_1.items():
         for column in columns:
             rows = db.execute(f"SELECT rowid AS rid, {column} AS t FROM {table} WHERE {column} "
                               f"IS NOT NULL AND {column} != ''").fetchall()
@@ -240,6 +242,22 @@ def _one_time_form(db: Any) -> None:
                                (fixed, row["rid"]))
 
 
+_SESSIONS = """
+CREATE TABLE sessions (
+    id TEXT PRIMARY KEY,
+    kind TEXT NOT NULL CHECK (kind IN ('student', 'instructor')),
+    student TEXT NOT NULL,
+    generation INTEGER NOT NULL,
+    csrf TEXT NOT NULL,
+    via TEXT NOT NULL,
+    created_at TEXT NOT NULL,
+    expires REAL NOT NULL,
+    ended_at TEXT,
+    ended_why TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX sessions_by_person ON sessions (kind, student)
+"""
+
 MIGRATIONS: tuple[Migration, ...] = (
     # A course made before schema versions has its tables (all IF NOT EXISTS, so this is the
     # same on a new course and on one of before): it keeps every row.
@@ -247,7 +265,12 @@ MIGRATIONS: tuple[Migration, ...] = (
               _split(_COURSE_TABLES) + _split(_LTI_TABLES)),
     Migration(2, "every stored instant in one form: UTC to the second with Z", (),
               after=_one_time_form),
+    # The signed cookie was the session: copied before a sign-out it still worked after.
+    Migration(3, "sessions kept by the server: the cookie holds only an id", _split(_SESSIONS)),
 )
+
+#: Every text column holding an instant, in the schema this code writes (one form: utc.iso).
+TIME_COLUMNS = {**_TIME_COLUMNS_1, "sessions": ("created_at", "ended_at")}
 
 #: The schema this code writes: a course with a higher ``user_version`` is refused.
 SCHEMA_VERSION = MIGRATIONS[-1].number

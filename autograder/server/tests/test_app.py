@@ -640,15 +640,43 @@ def test_a_forged_session_cookie_is_nobody(shared: Shared) -> None:
     cookie = ann.client.cookies["session"]
     payload, _, signature = cookie.partition(".")
     data = json.loads(base64.b64decode(payload))
-    assert data["who"]["student"] == "ann"
-    data["who"]["student"] = "bob"
-    forged = base64.b64encode(json.dumps(data).encode()).decode() + "." + signature
-    for value in (forged, base64.b64encode(json.dumps(data).encode()).decode()):
+    assert set(data) == {"sid"}  # the cookie names a session of the store, nobody in it
+    stored_ids = {r["id"] for r in shared.course.store.inspect("SELECT id FROM sessions")}
+    assert data["sid"] not in stored_ids  # the store keeps a hash: a copy of it opens nothing
+    forgeries = []
+    for sid in ("x" * 43, sorted(stored_ids)[0]):
+        data["sid"] = sid
+        body = base64.b64encode(json.dumps(data).encode()).decode()
+        forgeries += [body + "." + signature, body]
+    for value in forgeries:
         r = shared.client.get("/api/me", headers={"cookie": f"session={value}"})
         refused(r, 401, NOT_SIGNED_IN)
         r = shared.client.get("/", headers={"cookie": f"session={value}"})
         refused(r, 401, NOT_SIGNED_IN)
     assert ann.client.get("/api/me").json()["student"] == "ann"
+
+
+def test_a_cookie_copied_before_sign_out_opens_nothing_after(site: Site) -> None:
+    ann = site.session(site.token("ann"))
+    copied = ann.client.cookies["session"]
+    assert ann.client.get("/api/me").json()["student"] == "ann"
+    r = ann.client.post("/logout", data={"csrf": ann.csrf}, follow_redirects=False)
+    assert r.status_code == 303
+    for path in ("/api/me", "/"):
+        refused(site.client.get(path, headers={"cookie": f"session={copied}"}), 401,
+                NOT_SIGNED_IN)
+    # the link still signs in anew: sign-out ended that session, not the student
+    again = site.session(site.token("ann"))
+    assert again.client.get("/api/me").json()["student"] == "ann"
+
+
+def test_a_second_sign_in_in_one_browser_ends_the_first_session(site: Site) -> None:
+    browser = site.session(site.token("ann"))
+    first = browser.client.cookies["session"]
+    browser.client.get(f"/login/{site.token('bob')}", follow_redirects=False)
+    assert browser.client.get("/api/me").json()["student"] == "bob"
+    refused(site.client.get("/api/me", headers={"cookie": f"session={first}"}), 401,
+            NOT_SIGNED_IN)
 
 
 def test_rotating_a_token_ends_its_session_and_its_bearer(site: Site) -> None:

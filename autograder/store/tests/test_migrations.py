@@ -43,12 +43,13 @@ def _schema0(tmp_path: Path) -> Path:
 
 
 def _at_schema(root: Path, number: int) -> None:
-    """A course whose schema is ``number``: the migrations up to it, as the code of that
-    version ran them."""
+    """Bring the course at ``root`` (new, or the schema-0 fixture) to schema ``number``: the
+    migrations up to it, as the code of that version ran them."""
     root.mkdir(parents=True, exist_ok=True)
     db = _raw(root / "course.db")
     try:
-        for step in MIGRATIONS[:number]:
+        have = db.execute("PRAGMA user_version").fetchone()[0]
+        for step in MIGRATIONS[have:number]:
             for statement in step.statements:
                 db.execute(statement)
             if step.after is not None:
@@ -118,6 +119,19 @@ def test_migration_2_brings_every_stored_instant_to_one_form(tmp_path) -> None:
     # text that is no instant is left as it was: nothing is guessed
     assert store.inspect("SELECT changed_at FROM policies") == [{"changed_at": "yesterday"}]
     assert store.meta("note") == "not a time: kept"
+
+
+def test_migration_3_keeps_the_tokens_and_opens_sessions_for_them(tmp_path) -> None:
+    root = _schema0(tmp_path)
+    _at_schema(root, 2)
+    store = Store(root)
+    assert store.schema_version() == SCHEMA_VERSION
+    assert store.inspect("SELECT COUNT(*) AS n FROM sessions") == [{"n": 0}]
+    # ann's token of the old course (generation 1) opens a session, and its rotation ends it
+    raw, csrf = store.open_session("student", "ann", 1, "link", 3600.0)
+    assert store.session(raw).csrf == csrf
+    store.add_token("new-hash", "student", "ann", 2, revoke_others=True)
+    assert store.session(raw) is None
 
 
 def test_after_migration_every_time_column_holds_one_form(tmp_path) -> None:
