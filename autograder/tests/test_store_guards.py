@@ -87,9 +87,10 @@ def test_a_hand_in_whose_job_cannot_be_written_leaves_no_version(tmp_path, monke
 
 
 def test_a_drop_that_fails_half_way_changes_nothing(tmp_path, monkeypatch):
-    """drop-version records the drop, then moves the row's file, in one transaction: when a
-    later statement fails the drop must not be recorded (the version would vanish from every
-    listing while its row says it is where it was), and its file is put back."""
+    """drop-version moves the file to ``dropped/``, records the drop and points the row at the
+    moved file, in one transaction: when the last of these fails the drop must not stay
+    recorded (the version would vanish from every listing while its row names a file that is
+    gone), and the file is put back."""
     store = Store(tmp_path)
     first, _ = _add(store, b"first", T0)
     second, _ = _add(store, b"second", T0 + timedelta(hours=1))
@@ -100,6 +101,7 @@ def test_a_drop_that_fails_half_way_changes_nothing(tmp_path, monkeypatch):
     assert store.versions(A, "ann") == [first, second]
     assert store.current(A, "ann") == second
     assert store.read_bytes(second) == b"second"
+    assert not (tmp_path / f"submitted/ann/{A}/dropped/{second.sha256}.ipynb").exists()
 
 
 # ---------------------------------------------------------------------- 2. fsync of the folder
