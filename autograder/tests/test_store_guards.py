@@ -107,13 +107,14 @@ def test_a_drop_that_fails_half_way_changes_nothing(tmp_path, monkeypatch):
 # ---------------------------------------------------------------------- 2. fsync of the folder
 def _observe_syncs(monkeypatch, store: Store | None = None) -> list[tuple]:
     """Events in order: ``("replace", dst)`` after each os.replace, ``("fsync", is_dir,
-    (dev, inode), rows)`` for each os.fsync (``rows``: the versions the store holds then)."""
+    (dev, inode), rows)`` for each os.fsync (``rows``: how many versions the store holds
+    then, live or dropped)."""
     events: list[tuple] = []
     real_fsync, real_replace = os.fsync, os.replace
 
     def fsync(fd: int) -> None:
         info = os.fstat(fd)
-        rows = len(store.query("SELECT id FROM versions")) if store is not None else None
+        rows = len(store.version_files()) if store is not None else None
         events.append(("fsync", stat.S_ISDIR(info.st_mode), (info.st_dev, info.st_ino), rows))
         real_fsync(fd)
 
