@@ -190,7 +190,9 @@ def _by_name(member: Member, roster: dict[str, dict[str, str]]) -> list[str]:
                 if f.get("name") and _nfc(moodle_name(f["name"])) == member.name]
     if member.layout == "canvas":
         return [s for s, f in roster.items()
-                if f.get("name") and member.name in {_nfc(n) for n in canvas_names(f["name"])}]
+                # composed first: canvas_names drops what is no word character, and a
+                # decomposed accent's combining mark is none
+                if f.get("name") and member.name in set(canvas_names(_nfc(f["name"])))]
     return []
 
 

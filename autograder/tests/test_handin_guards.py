@@ -223,9 +223,6 @@ def test_a_moodle_name_of_a_decomposed_roster_name_is_matched():
         is None
 
 
-@pytest.mark.xfail(strict=True, reason="lms_zip._by_name composes the Canvas name after "
-                   "canvas_name has removed the decomposed accents' combining marks (they are "
-                   "no word characters): a decomposed roster name never matches Canvas")
 def test_a_canvas_name_of_a_decomposed_roster_name_is_matched():
     """Canvas's member name (the sortable name lower-cased, non-word characters removed) of a
     roster name written decomposed: compared composed, it is zoe's. Left failing (strict):
