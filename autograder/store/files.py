@@ -46,6 +46,19 @@ def sync_dir(folder: Path) -> None:
         os.close(fd)
 
 
+def make_dirs(folder: Path) -> None:
+    """``mkdir -p`` whose new folders survive a power cut: each new one's parent is fsynced
+    (a new student's ``versions/`` is an entry of a folder that was just made, too)."""
+    missing = []
+    probe = folder
+    while not probe.exists():
+        missing.append(probe)
+        probe = probe.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    for made in reversed(missing):
+        sync_dir(made.parent)
+
+
 def durable_write(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically and durably (file and folder fsynced); a full disk
     raises :class:`StoreFull` and leaves nothing behind.
@@ -58,7 +71,7 @@ def durable_write(path: Path, data: bytes) -> None:
     """
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{time.monotonic_ns()}{TEMP_SUFFIX}")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+        make_dirs(path.parent)
         with open(tmp, "wb") as fh:
             fh.write(data)
             fh.flush()

@@ -18,7 +18,7 @@ from typing import Any
 from ..errors import CourseError
 from ..utc import from_iso, iso, now_iso
 from .database import Connection, Row
-from .files import StoreFull, durable_write, sync_dir
+from .files import StoreFull, durable_write, make_dirs, sync_dir
 
 #: Versions that count: every stored one but those ``drop-version`` moved aside.
 LIVE = "id NOT IN (SELECT version_id FROM dropped)"
@@ -179,7 +179,7 @@ class VersionRecords:
                               "dropping it would leave nothing to grade")
         old = live[vid]
         rel = f"submitted/{student}/{assignment}/dropped/{old.sha256}.ipynb"
-        (self.root / rel).parent.mkdir(parents=True, exist_ok=True)
+        make_dirs((self.root / rel).parent)
         with self.transaction() as db:
             os.replace(self.root / old.file, self.root / rel)
             try:
