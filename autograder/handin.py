@@ -24,7 +24,7 @@ from .deadlines import iso
 from .identity import notebook_owner
 from .notebooks import autograder_metadata, other_assignment
 from .settings import CLOCK_SKEW, MAX_SUBMISSION_BYTES
-from .store import Version
+from .store import Upload, Version
 
 
 class Refused(CourseError):
@@ -106,12 +106,13 @@ def check_owner(course: Course, assignment: str, student: str, data: bytes,
 
 def hand_in(course: Course, assignment: str, student: str, data: bytes, when: datetime,
             time_from: str, via: str, origin: str, *, strict: bool,
-            replace_graded: bool = True) -> HandIn:
+            replace_graded: bool = True, upload: Upload | None = None) -> HandIn:
     """Check and store one hand-in (see the module docstring); :class:`Refused` otherwise,
     with nothing stored. ``replace_graded`` False (the page's form without its tick): a new
     notebook that would replace a graded version is refused (409), once it passed every
     check (a notebook that would be refused anyway gets that answer; the same bytes again
-    replace nothing)."""
+    replace nothing). ``upload``: the LMS user who sent it (``collect``'s LMS members), recorded
+    even when the same bytes were stored before."""
     registry.get(assignment)
     check_entry(course, assignment, student, len(data), origin)
     check_time(course, assignment, student, when, origin)
@@ -123,7 +124,7 @@ def hand_in(course: Course, assignment: str, student: str, data: bytes, when: da
         raise Refused("You already have a graded hand-in of this assignment: tick \"replace my "
                       "graded hand-in\" to hand in this one instead.", 409)
     version, new = course.store.add_version(assignment, student, data, when, time_from, via,
-                                            origin)
+                                            origin, upload=upload)
     now = course.store.current(assignment, student)
     replaces = before if (new and before is not None and now is not None
                           and now.id == version.id) else None

@@ -4,7 +4,7 @@ version scored, who may sign in, and what LTI needs kept. Only this package spea
 
 Read :mod:`.migrations` for the tables; each module holds the functions of a few of them:
 
-- :mod:`.versions`: hand-ins (``versions``, ``releases``, ``dropped``);
+- :mod:`.versions`: hand-ins (``versions``, ``releases``, ``dropped``, ``origins``);
 - :mod:`.jobs`: the one grading queue (``jobs``) and its ``results``;
 - :mod:`.people`: tokens, the rate limit, the feedback policy, ``meta``;
 - :mod:`.lti`: what LTI 1.3 keeps;
@@ -41,13 +41,13 @@ from .jobs import LEASE_SECONDS, MAX_ATTEMPTS, Job, JobRecords, StoredResult, ow
 from .lti import LtiRecords
 from .migrations import SCHEMA_VERSION
 from .people import PeopleRecords
-from .versions import Version, VersionRecords
+from .versions import Origin, Upload, Version, VersionRecords
 
 __all__ = [
     "DB_NAME", "LEASE_SECONDS", "MAX_ATTEMPTS", "SCHEMA_VERSION", "DatabaseError", "Job",
-    "OperationalError", "SchemaTooNew", "Store", "StoreFull", "StoredResult", "Version",
+    "OperationalError", "Origin", "SchemaTooNew", "Store", "StoreFull", "StoredResult", "Version",
     "copy_database", "durable_write", "file_lock", "full_disk", "owner_name", "read_only_rows",
-    "reading", "sweep", "sync_dir",
+    "reading", "sweep", "sync_dir", "Upload",
 ]
 
 

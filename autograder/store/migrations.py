@@ -17,6 +17,12 @@ The tables (what each row means):
 - ``results``: one row per finished job, tied to the version it graded.
 - ``releases``: when each student's variant was released (a hand-in may not predate it).
 - ``dropped``: versions the instructor moved aside (``drop-version``).
+- ``origins``: who uploaded a version in an LMS: one row per (version, LMS, LMS user, zip
+  member) fact, added when the same bytes come again from another user or member, so a
+  version's bytes and the LMS users who sent them are separate facts (``versions.origin``
+  stays the text of the first arrival). ``lms`` is ``canvas`` or ``moodle``; ``lms_user`` the
+  id the LMS's bulk upload reads in the member's name (Canvas's user id, Moodle's participant
+  id of that assignment).
 - ``tokens``, ``attempts``, ``policies``, ``meta``: the server's identities, its rate limit,
   the feedback policy, and course-wide values.
 - ``lti_*``: the LTI 1.3 platforms, launches, users, links, contexts and scores to post.
@@ -240,6 +246,59 @@ def _one_time_form(db: Any) -> None:
                                (fixed, row["rowid"]))
 
 
+_ORIGINS = """
+CREATE TABLE origins (
+    id INTEGER PRIMARY KEY,
+    version_id INTEGER NOT NULL REFERENCES versions (id),
+    lms TEXT NOT NULL CHECK (lms IN ('canvas', 'moodle')),
+    lms_user TEXT NOT NULL,
+    member TEXT NOT NULL,
+    source TEXT NOT NULL,
+    collected_at TEXT NOT NULL,
+    UNIQUE (version_id, lms, lms_user, member)
+);
+CREATE INDEX origins_by_version ON origins (version_id)
+"""
+
+
+def _canvas_user(member: str) -> str | None:
+    """The user id Canvas's re-upload reads in a member name, as of migration 3 (a frozen
+    copy of ``lms_upload.canvas_ids``: a migration must do tomorrow what it did today)."""
+    base = member.rsplit("/", 1)[-1]
+    pieces = [p for p in base.split("_") if p != "LATE"]
+    if not pieces or pieces[0] == "anon" or base.startswith("._"):
+        return None
+    digits = [p for p in pieces if p.isascii() and p.isdigit()]
+    return digits[0] if len(digits) >= 2 and not pieces[-1].startswith("link") else None
+
+
+def _moodle_participant(member: str) -> str | None:
+    """The participant id Moodle's zip importer reads in a member path, as of migration 3
+    (a frozen copy of ``lms_upload.moodle_participant``'s rule, integers only)."""
+    for part in member.split("/"):
+        info = part.split("_", 4)
+        if (len(info) >= 4 and info[1].isascii() and info[1].isdigit()
+                and info[2] in ("assignsubmission", "assignfeedback") and info[3]):
+            return str(int(info[1]))
+    return None
+
+
+def _origins_of_collected(db: Any) -> None:
+    """One ``origins`` row for each version ``collect`` stored from an LMS member: until
+    schema 3 its ``origin`` text (``<zip>:<member>``, the first arrival's) was the only record
+    of who uploaded it, and what the feedback zips were named from."""
+    rows = db.execute("SELECT id, origin, received_at FROM versions WHERE via = 'collect' "
+                      "AND origin LIKE '%:%'").fetchall()
+    for row in rows:
+        source, member = row["origin"].rsplit(":", 1)
+        for lms, user in (("canvas", _canvas_user(member)),
+                          ("moodle", _moodle_participant(member))):
+            if user is not None:
+                db.execute("INSERT OR IGNORE INTO origins (version_id, lms, lms_user, member, "
+                           "source, collected_at) VALUES (?, ?, ?, ?, ?, ?)",
+                           (row["id"], lms, user, member, source, row["received_at"]))
+
+
 MIGRATIONS: tuple[Migration, ...] = (
     # A course made before schema versions has its tables (all IF NOT EXISTS, so this is the
     # same on a new course and on one of before): it keeps every row.
@@ -247,6 +306,10 @@ MIGRATIONS: tuple[Migration, ...] = (
               _split(_COURSE_TABLES) + _split(_LTI_TABLES)),
     Migration(2, "every stored instant in one form: UTC to the second with Z", (),
               after=_one_time_form),
+    # Issue 30, item 5: the same bytes from two LMS users are two facts, so a Test Student's
+    # upload of a student's notebook never stands for the student's own.
+    Migration(3, "origins: the LMS user (and zip member) each version came from",
+              _split(_ORIGINS), after=_origins_of_collected),
 )
 
 #: The schema this code writes: a course with a higher ``user_version`` is refused.

@@ -1,9 +1,15 @@
-"""Hand-ins: every version stored once, the release times they are checked against, and the
-versions the instructor moved aside.
+"""Hand-ins: every version stored once, the release times they are checked against, the
+versions the instructor moved aside, and who sent each version in an LMS.
 
 The graded version of a student is the latest by submission time, compared at the zip
 format's two-second resolution (a time read from a zip member or a Moodle worksheet is never
 finer), then the order of arrival.
+
+A version is the bytes; its :class:`Origin` rows are who sent them from an LMS (the user id
+the LMS writes in the zip member's name), one row per (version, LMS, LMS user, member). The
+same bytes from a second LMS user, or in a new member (a new Canvas attachment), add a row to
+the version stored first, so what the feedback upload needs (the student's *own* member) is
+never hidden behind whoever's member happened to arrive first.
 """
 
 from __future__ import annotations
@@ -47,8 +53,29 @@ class Version:
         return from_iso(self.submitted_at)
 
 
+@dataclass(frozen=True)
+class Upload:
+    """Who sent a hand-in from an LMS, as its zip member's name says (what ``collect`` gives
+    :meth:`VersionRecords.add_version`)."""
+
+    lms: str  # canvas | moodle
+    lms_user: str  # Canvas's user id, Moodle's participant id (of that assignment)
+    member: str  # the zip member's name
+    source: str  # the zip, as collect was given it
+
+
+@dataclass(frozen=True)
+class Origin:
+    """One stored fact of table ``origins``: ``upload`` sent version ``version_id``."""
+
+    version_id: int
+    upload: Upload
+    collected_at: str  # the store's clock when this fact was first recorded
+
+
 class VersionRecords:
-    """The ``versions``, ``releases`` and ``dropped`` tables (a part of :class:`Store`)."""
+    """The ``versions``, ``releases``, ``dropped`` and ``origins`` tables (a part of
+    :class:`Store`)."""
 
     root: Any
 
@@ -69,16 +96,19 @@ class VersionRecords:
         return f"submitted/{student}/{assignment}/versions/{sha256}.ipynb"
 
     def add_version(self, assignment: str, student: str, data: bytes, submitted: datetime,
-                    time_from: str, via: str, origin: str, *,
-                    enqueue: bool = True) -> tuple[Version, bool]:
+                    time_from: str, via: str, origin: str, *, enqueue: bool = True,
+                    upload: Upload | None = None) -> tuple[Version, bool]:
         """Store one hand-in; ``(version, new)``. The same bytes again return the first
         version (``new`` False) and keep its time, live or dropped. ``enqueue``: a job to
         grade it, while older versions' queued jobs of the same student are superseded. The
         bytes are durable before the row commits; a full disk stores neither
-        (:class:`StoreFull`)."""
+        (:class:`StoreFull`). ``upload``: the LMS user who sent it, recorded with the new row,
+        or beside the first version when the bytes were stored before."""
         sha = hashlib.sha256(data).hexdigest()
         found = self._by_sha(assignment, student, sha)
         if found is not None:
+            if upload is not None:
+                self.add_origin(found.id, upload)
             return found, False
         rel = self.version_file(assignment, student, sha)
         target = self.root / rel
@@ -88,7 +118,7 @@ class VersionRecords:
         when = submitted.astimezone(UTC).replace(microsecond=0)
         try:
             return self._insert_version(assignment, student, sha, len(data), rel, when,
-                                        time_from, via, origin, enqueue)
+                                        time_from, via, origin, enqueue, upload)
         except StoreFull:
             # No row, so no file either (unless a concurrent hand-in of the same bytes
             # committed its row meanwhile: then the file is theirs).
@@ -99,11 +129,13 @@ class VersionRecords:
 
     def _insert_version(self, assignment: str, student: str, sha: str, size: int, rel: str,
                         when: datetime, time_from: str, via: str, origin: str,
-                        enqueue: bool) -> tuple[Version, bool]:
+                        enqueue: bool, upload: Upload | None) -> tuple[Version, bool]:
         with self.transaction() as db:
             again = db.execute("SELECT * FROM versions WHERE assignment = ? AND student = ? "
                                "AND sha256 = ?", (assignment, student, sha)).fetchone()
             if again is not None:  # a concurrent hand-in of the same bytes won
+                if upload is not None:
+                    _insert_origin(db, again["id"], upload)
                 return version_of(again), False
             cur = db.execute(
                 "INSERT INTO versions (assignment, student, sha256, size, file, submitted_at, "
@@ -112,6 +144,8 @@ class VersionRecords:
                 (assignment, student, sha, size, rel, iso(when), when.timestamp(),
                  time_from, now_iso(), via, origin))
             vid = cur.lastrowid
+            if upload is not None:  # in the same transaction: no LMS version without its sender
+                _insert_origin(db, vid, upload)
             if enqueue:
                 current = current_row(db, assignment, student)
                 if current is not None and current["id"] == vid:
@@ -123,6 +157,35 @@ class VersionRecords:
                                "(?, 'queued', ?)", (vid, now_iso()))
             row = db.execute("SELECT * FROM versions WHERE id = ?", (vid,)).fetchone()
         return version_of(row), True
+
+    # ------------------------------------------------------------------ origins
+    def add_origin(self, version_id: int, upload: Upload) -> bool:
+        """Record that ``upload`` sent version ``version_id``; False when that fact was
+        recorded before (its first ``collected_at`` is kept)."""
+        with self.transaction() as db:
+            return _insert_origin(db, version_id, upload)
+
+    def origins(self, assignment: str, student: str | None = None,
+                lms: str | None = None) -> list[tuple[Version, Origin]]:
+        """``(version, origin)`` of the live versions of ``assignment`` (of ``student``, from
+        ``lms``): the graded version first (newest submission first), and within a version
+        the newest fact first."""
+        where, args = ["v.assignment = ?", "v.id NOT IN (SELECT version_id FROM dropped)"], \
+            [assignment]
+        for column, value in (("v.student", student), ("o.lms", lms)):
+            if value is not None:
+                where.append(f"{column} = ?")
+                args.append(value)
+        rows = self._rows(
+            f"SELECT v.*, o.version_id AS o_version, o.lms AS o_lms, o.lms_user AS o_user, "
+            f"o.member AS o_member, o.source AS o_source, o.collected_at AS o_at "
+            f"FROM versions v JOIN origins o ON o.version_id = v.id "
+            f"WHERE {' AND '.join(where)} ORDER BY "
+            f"CAST(v.submitted_epoch / {TIME_STEP} AS INTEGER) DESC, v.id DESC, "
+            f"o.collected_at DESC, o.id DESC", tuple(args))
+        return [(version_of(r), Origin(r["o_version"], Upload(r["o_lms"], r["o_user"],
+                                                               r["o_member"], r["o_source"]),
+                                       r["o_at"])) for r in rows]
 
     def _by_sha(self, assignment: str, student: str, sha: str) -> Version | None:
         rows = self._rows("SELECT * FROM versions WHERE assignment = ? AND student = ? AND "
@@ -211,6 +274,18 @@ def _filter(assignment: str | None, student: str | None, *,
         clauses.append("student = ?")
         args.append(student)
     return ("WHERE " + " AND ".join(clauses)) if clauses else "", tuple(args)
+
+
+def _insert_origin(db: Connection, version_id: int, upload: Upload) -> bool:
+    if upload.lms not in ("canvas", "moodle") or not upload.lms_user:
+        raise CourseError(f"{upload.member}: an LMS upload needs the LMS (canvas or moodle) "
+                          f"and the user id it names, not {upload.lms!r} and "
+                          f"{upload.lms_user!r}")
+    cur = db.execute("INSERT OR IGNORE INTO origins (version_id, lms, lms_user, member, source, "
+                     "collected_at) VALUES (?, ?, ?, ?, ?, ?)",
+                     (version_id, upload.lms, upload.lms_user, upload.member, upload.source,
+                      now_iso()))
+    return cur.rowcount == 1
 
 
 def current_row(db: Connection, assignment: str, student: str) -> Row | None:
