@@ -50,11 +50,12 @@ from .course import Course, CourseError
 from .deadlines import iso, parse_time
 from .handin import check_entry, check_owner, check_time, hand_in
 from .identity import notebook_owner
-from .lms_zip import Member, match, parse, skip_reason
+from .lms_upload import uploads
+from .lms_zip import Member, match, moodle_name, parse, skip_reason, uploader
 from .notebooks import autograder_metadata, other_assignment
 from .settings import MAX_SUBMISSION_BYTES as MAX_BYTES
 from .settings import ZIP_TIMEZONE
-from .store import Version
+from .store import Upload, Version
 
 _EXTENDED_TIMESTAMP = 0x5455  # Info-ZIP "UT" extra field: a UTC modification time
 
@@ -167,9 +168,11 @@ def versions(course: Course, assignment: str, student: str) -> list[Version]:
 
 
 def _store(course: Course, assignment: str, student: str, data: bytes, when: datetime,
-           time_from: str, origin: str) -> Stored:
+           time_from: str, origin: str, sent: tuple[Upload, ...] = ()) -> Stored:
     done = hand_in(course, assignment, student, data, when, time_from, "collect", origin,
-                   strict=False)
+                   strict=False, upload=sent[0] if sent else None)
+    for more in sent[1:]:  # a name both LMSs' uploads can read: each its own fact
+        course.store.add_origin(done.version.id, more)
     current = course.store.current(assignment, student)
     return Stored(student, course.root / current.file, course.root / done.version.file,
                   done.version.submitted, done.version.time_from,
@@ -262,6 +265,13 @@ class _Candidate:
     student: str
     signed_for: str | None  # the assignment its valid signature names
     notes: list[str] = field(default_factory=list)
+    sent: tuple[Upload, ...] = ()  # the LMS user(s) its name says sent it
+
+    @property
+    def attempt(self) -> tuple[str, str, str]:
+        """One attempt: one student's files from one LMS user (the same student's files from
+        two LMS users are two attempts, never one)."""
+        return self.student, self.member.layout, self.member.lms_id
 
 
 def _collect_zip(course: Course, assignment: str, file: Path, student: str | None,
@@ -279,10 +289,11 @@ def _collect_zip(course: Course, assignment: str, file: Path, student: str | Non
             if not notebooks:
                 raise CourseError(f"{file}: the zip holds no .ipynb file")
             alone = student if len(notebooks) == 1 else None
+            own = _own_lms_ids(course, assignment, [i.filename for i in notebooks], known)
             checked = []
             with bar(len(notebooks), f"check {file.name}") as progress:
                 for i in notebooks:  # every member is checked before any is stored
-                    checked.append(_member(course, assignment, file, zf, i, known, alone))
+                    checked.append(_member(course, assignment, file, zf, i, known, alone, own))
                     progress.update(1)
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, NotImplementedError) as exc:
         raise CourseError(f"{file}: a broken zip archive ({exc}); nothing was stored") \
@@ -311,7 +322,7 @@ def _collect_zip(course: Course, assignment: str, file: Path, student: str | Non
         for c, when, time_from in timed:
             out += [Skipped(c.origin, note, note=True) for note in c.notes]
             out.append(_store(course, assignment, c.student, c.data, when, time_from,
-                              c.origin))
+                              c.origin, c.sent))
             progress.update(1)
     return out
 
@@ -333,11 +344,59 @@ def _no_bar(total: int, desc: str) -> _NoBar:
     return _NoBar()
 
 
+def _own_lms_ids(course: Course, assignment: str, names: list[str],
+                 known: dict[str, dict[str, str]]) -> dict[str, set[tuple[str, str]]]:
+    """Per roster student, ``(layout, LMS id)`` of the LMS users who are provably them in
+    ``assignment``: a member of this zip, or one stored before, whose LMS id or name is
+    theirs on the roster. An LMS gives a person one id per assignment (Canvas: one for
+    good), so another id is another person."""
+    own: dict[str, set[tuple[str, str]]] = {}
+    stored = [(v.student, o.upload.member) for v, o in course.store.origins(assignment)]
+    for student, name in [(None, n) for n in names] + stored:
+        member = parse(name)
+        who = match(name, known).student
+        if member.layout != "plain" and who is not None and student in (None, who):
+            own.setdefault(who, set()).add((member.layout, member.lms_id))
+    return own
+
+
+def _other_uploader(member: Member, signed: str, fields: dict[str, str],
+                    own: set[tuple[str, str]]) -> str | None:
+    """Why the LMS user who sent ``member`` is provably not ``signed`` (None: the roster
+    cannot tell)."""
+    lms_id = fields.get("lms_id", "")
+    if member.layout == "canvas" and lms_id and lms_id != member.lms_id:
+        return f"{signed} is Canvas user {lms_id}"
+    theirs = sorted(i for layout, i in own if layout == member.layout)
+    if theirs and member.lms_id not in theirs:
+        what = "Canvas user" if member.layout == "canvas" else "Moodle participant"
+        return f"{signed}'s own upload of this assignment is {what} {' and '.join(theirs)}'s"
+    # Moodle writes the full name as it is (clean_filename aside): another name and another
+    # participant id than the roster's are another person as far as anyone here can tell.
+    if member.layout == "moodle" and fields.get("name") and lms_id != member.lms_id:
+        return f"{signed} is {moodle_name(fields['name'])} on the roster"
+    return None
+
+
 def _member(course: Course, assignment: str, file: Path, zf: zipfile.ZipFile,
-            info: zipfile.ZipInfo, known: dict, student: str | None) -> _Candidate | Skipped:
+            info: zipfile.ZipInfo, known: dict, student: str | None,
+            own: dict[str, set[tuple[str, str]]]) -> _Candidate | Skipped:
     """One notebook member checked (size, owner): a :class:`_Candidate`, a :class:`Skipped`
-    when it is nobody's or its signature and name disagree, or CourseError (a broken member,
-    over the size limit: the whole zip is refused)."""
+    when it is nobody's, its signature and name disagree, or an LMS user who is provably not
+    the signed student sent it, or CourseError (a broken member, over the size limit: the
+    whole zip is refused).
+
+    A member whose LMS user (id and name) is nobody on the roster but whose release signature
+    is a roster student's (a Canvas Test Student who uploaded ann's notebook, a copy handed
+    in from another account) is *not filed* when the roster or the download shows that user
+    is someone else: ann's roster ``lms_id`` is another Canvas user (Canvas's ids are a
+    person's for good), or ann's own member of this assignment (in this zip or collected
+    before) has another id. Filing it would make another person's upload ann's graded
+    version, at that person's submission time, and name her feedback after their record;
+    not filing loses nothing (the zip keeps it, the sentence names it) and ``--student``
+    files it when it truly is hers. When the roster cannot tell (no ``lms_id``, no member of
+    hers elsewhere) the signature files it, the uploader is recorded as its origin and said,
+    so the instructor can drop it."""
     origin = f"{file}:{info.filename}"
     if info.file_size > MAX_BYTES:
         raise CourseError(f"{origin}: larger than {MAX_BYTES // 1024**2} MB")
@@ -354,6 +413,19 @@ def _member(course: Course, assignment: str, file: Path, zf: zipfile.ZipFile,
     who = signed if signed in known else named
     if who is None:
         return Skipped(origin, f"{origin}: not filed: it {found.why}")
+    member = parse(info.filename)
+    notes = []
+    if named is None and member.layout != "plain":  # only the signature says whose it is
+        other = _other_uploader(member, who, known[who], own.get(who, set()))
+        if other is not None:
+            return Skipped(origin, f"{origin}: not filed: uploaded by {uploader(member)}, who "
+                           f"is not {who} ({other}), though its release signature is {who}'s: "
+                           f"another LMS user's upload (a Test Student's trial, a copy) never "
+                           f"becomes {who}'s; if it is {who}'s own work, extract it and collect "
+                           f"it with --student {who}")
+        notes.append(f"{origin}: filed under {who} by its release signature; it was uploaded "
+                     f"by {uploader(member)}, whom the roster does not name: if that is not "
+                     f"{who}, drop-version it (and give {who}'s lms_id in the roster)")
     try:
         check_entry(course, assignment, who, len(data), origin)
         claimed = autograder_metadata(nb).get("assignment")
@@ -362,24 +434,25 @@ def _member(course: Course, assignment: str, file: Path, zf: zipfile.ZipFile,
     except CourseError as exc:
         why = str(exc).removeprefix(origin).lstrip(": ")
         return Skipped(origin, f"{origin}: not filed: {why}")
-    notes = []
     if found.name_says and who == found.student:  # the id decides; the name disagrees: say so
         notes.append(f"{origin}: filed under {who} by its {found.by}, but its name is "
                      f"{found.name_says}'s: check the roster's lms_id")
-    return _Candidate(origin, info, parse(info.filename), data, nb, who,
-                      autograder_metadata(nb).get("assignment") if signed else None, notes)
+    return _Candidate(origin, info, member, data, nb, who,
+                      autograder_metadata(nb).get("assignment") if signed else None, notes,
+                      tuple(uploads(info.filename, str(file))))
 
 
 def _one_per_attempt(candidates: list[_Candidate], assignment: str
                      ) -> tuple[list[_Candidate], list[Skipped]]:
-    """One notebook per student: an attempt with several takes the one signed for
-    ``assignment`` (else the one unsigned notebook that is not another assignment's); the
-    others are reported, and none is filed when that does not single one out."""
-    by_student: dict[str, list[_Candidate]] = {}
+    """One notebook per attempt (:attr:`_Candidate.attempt`: a student's files from one LMS
+    user): an attempt with several takes the one signed for ``assignment`` (else the one
+    unsigned notebook that is not another assignment's); the others are reported, and none is
+    filed when that does not single one out."""
+    by_attempt: dict[tuple[str, str, str], list[_Candidate]] = {}
     for c in candidates:
-        by_student.setdefault(c.student, []).append(c)
+        by_attempt.setdefault(c.attempt, []).append(c)
     chosen, skipped = [], []
-    for student, group in by_student.items():
+    for (student, _, _), group in by_attempt.items():
         distinct = list({hashlib.sha256(c.data).digest(): c for c in group}.values())
         if len(distinct) == 1 and distinct[0].signed_for not in (None, assignment):
             skipped.append(Skipped(distinct[0].origin, f"{distinct[0].origin}: not filed: it is "

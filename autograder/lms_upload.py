@@ -15,6 +15,17 @@ participant id is Moodle's per assignment (``get_uniqueid_for_user``: a row of
 ``assign_user_mapping`` per assignment and user): it is taken from the student's own member of
 *this* assignment's download when ``collect`` stored one, else from the roster's ``lms_id``.
 
+**Whose member is the student's own?** A version's bytes may have come from several LMS users
+(the store's ``origins``: one row per version and LMS user, :func:`uploads`), e.g. a Canvas
+Test Student who uploaded a roster student's notebook. A name is made only from the student's
+*own* member: on Canvas the member of their roster ``lms_id`` (a Canvas user id is global); on
+Moodle, whose participant ids belong to one assignment, a member whose participant id is the
+roster's ``lms_id`` or whose name is the student's, else, when the roster gives no name, the
+one participant who sent their versions (``collect`` files a member whose sender it cannot
+tell apart from the student under the release signature, and says so); two such participants
+name nobody. Any version of the
+student counts, the graded one first, whichever member its bytes first came in.
+
 **Canvas** ("Submissions > Upload", ``Assignment#generate_comments_from_files`` and
 ``#infer_comment_context_from_filename`` in ``app/models/assignment.rb``): only a member's base
 name is read; it is split at ``_``, ``LATE`` removed, and the first two all-digit pieces are the
@@ -42,6 +53,7 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
 from .course import Course, CourseError
+from .store import Upload
 
 LMS = ("canvas", "moodle")
 #: What every Canvas feedback file is called after its prefix (the last ``_`` piece must not
@@ -115,25 +127,78 @@ class Target:
     why: str = ""
 
 
-def _members(course: Course, assignment: str, student: str) -> list[str]:
-    """The zip member names of the student's stored versions of ``assignment``, newest
-    submission first (``collect`` stores ``<zip>:<member>`` as a version's origin)."""
+def uploads(member: str, source: str) -> list[Upload]:
+    """The LMS users a zip member's name says sent it, as each LMS's bulk upload reads the
+    name (what ``collect`` records as a version's origins; :mod:`autograder.store.migrations`
+    holds a frozen copy of this rule for the courses collected before).
+
+    >>> [(u.lms, u.lms_user) for u in uploads("leeann_LATE_17_9001_a.ipynb", "z.zip")]
+    [('canvas', '17')]
+    >>> [(u.lms, u.lms_user) for u in uploads("all/Ann Lee_17_assignsubmission_file_/a", "z")]
+    [('moodle', '17')]
+    >>> uploads("ann/a.ipynb", "mail.zip")
+    []
+    """
     found = []
-    for v in reversed(course.store.versions(assignment, student)):
-        if v.via == "collect" and ":" in v.origin:
-            found.append(v.origin.rsplit(":", 1)[1])
+    if (ids := canvas_ids(member)) is not None:
+        found.append(Upload("canvas", ids[0], member, source))
+    if (pid := moodle_participant(member)) is not None:
+        found.append(Upload("moodle", str(pid), member, source))
     return found
+
+
+def _own_moodle(course: Course, assignment: str, student: str,
+                info: dict[str, str]) -> tuple[str, str] | str:
+    """``(participant id, the member's name part)`` of the student's own Moodle member of
+    ``assignment`` (see the module docstring), ``""`` when none is stored, or a sentence when
+    two participants could be theirs."""
+    from .lms_zip import moodle_name as download_name
+    from .lms_zip import parse
+
+    own, others = [], {}
+    name = download_name(info["name"]) if info.get("name") else ""
+    for _, origin in course.store.origins(assignment, student, "moodle"):
+        member = parse(origin.upload.member)
+        pid = origin.upload.lms_user
+        part = member.name or _name_before(origin.upload.member, pid)
+        if pid == info.get("lms_id") or (name and part == name):
+            own.append((pid, part))
+        else:
+            others.setdefault(pid, part)
+    if own:
+        return own[0]
+    if name:  # the roster names them, and no member does: none of those is theirs
+        return ""
+    if len(others) == 1:
+        return next(iter(others.items()))
+    if others:
+        return (f"{student}: their versions of {assignment} came from Moodle participants "
+                f"{' and '.join(sorted(others))}, and neither's id or name is {student}'s on "
+                "the roster: give the roster's lms_id (this assignment's participant id)")
+    return ""
+
+
+def _name_before(member: str, pid: str) -> str:
+    """The name Moodle wrote before the participant id in the path part that holds it."""
+    for part in member.split("/"):
+        pieces = part.split("_", 2)
+        if len(pieces) > 2 and pieces[1] == pid:
+            return pieces[0]
+    return ""
 
 
 def canvas_target(course: Course, assignment: str, student: str,
                   info: dict[str, str]) -> Target:
-    """The Canvas re-upload prefix of ``student``, from their newest stored Canvas member."""
+    """The Canvas re-upload prefix of ``student``, from their own newest stored Canvas member
+    (the member of their roster ``lms_id``: never another Canvas user's, such as a Test
+    Student who uploaded their notebook)."""
     lms_id = info.get("lms_id", "")
     if not lms_id:
         return Target(student, why=f"{student}: no lms_id (Canvas user id) on the roster")
-    for member in _members(course, assignment, student):
+    for _, origin in course.store.origins(assignment, student, "canvas"):
+        member = origin.upload.member
         ids = canvas_ids(member)
-        if ids is None or ids[0] != lms_id:
+        if origin.upload.lms_user != lms_id or ids is None:  # another Canvas user's member
             continue
         base = PurePosixPath(member).name
         pieces = base.split("_")
@@ -149,17 +214,13 @@ def canvas_target(course: Course, assignment: str, student: str,
 
 def moodle_target(course: Course, assignment: str, student: str,
                   info: dict[str, str]) -> Target:
-    """The Moodle folder of ``student``: the participant id of their newest stored Moodle
-    member of ``assignment``, else the roster's ``lms_id``; the roster's name, else the
-    member's, else Moodle's own ``Participant``."""
-    pid, member_name = "", ""
-    for member in _members(course, assignment, student):
-        # the path part Moodle reads: its participant id, and the name before it
-        read = [(str(n), part.split("_", 1)[0]) for part in member.split("/")
-                if (n := moodle_participant(f"{part}/x")) is not None]
-        if read:
-            pid, member_name = read[0]
-            break
+    """The Moodle folder of ``student``: the participant id of their own newest stored Moodle
+    member of ``assignment`` (see the module docstring), else the roster's ``lms_id``; the
+    roster's name, else the member's, else Moodle's own ``Participant``."""
+    own = _own_moodle(course, assignment, student, info)
+    if isinstance(own, str) and own:
+        return Target(student, why=own)
+    pid, member_name = own or ("", "")
     pid = pid or info.get("lms_id", "")
     if not re.fullmatch(r"\d+", pid):
         return Target(student, why=(

@@ -23,8 +23,13 @@ The LMSs' own code, read for this module:
 Whose member is it (:func:`match`)? Ids first: the roster's student id (``<id>``,
 ``<id>_...``, ``<id>/...``, longest match first) and the LMS id in a Canvas or Moodle name
 against the roster's ``lms_id``; the display name last, and only when exactly one roster
-student carries it. A member filed by an id whose name is another student's says so
-(``name_says``). (The release signature outranks all of these: :mod:`autograder.collect`.)
+student carries it. A Canvas user id is Canvas's one id of a person, so a Canvas name finds
+only a student whose roster has no ``lms_id``: "Oz, Ed" with user id 99 is not ed when ed is
+Canvas user 21 (another account, a namesake). Moodle's participant id belongs to one
+assignment (``get_uniqueid_for_user``), so a roster's ``lms_id`` may be another assignment's,
+and there the name still finds the student. A member filed by an id whose name is another
+student's says so (``name_says``). (The release signature outranks all of these, but never an
+LMS user who is provably not the signed student: :mod:`autograder.collect`.)
 
 >>> parse("Seán OBrien_42_assignsubmission_file/sub/gearbox.ipynb")
 Member(layout='moodle', name='Seán OBrien', lms_id='42', late=False, file='sub/gearbox.ipynb')
@@ -189,9 +194,14 @@ def _by_name(member: Member, roster: dict[str, dict[str, str]]) -> list[str]:
         return [s for s, f in roster.items()
                 if f.get("name") and _nfc(moodle_name(f["name"])) == member.name]
     if member.layout == "canvas":
-        return [s for s, f in roster.items()
-                if f.get("name") and member.name in {_nfc(n) for n in canvas_names(f["name"])}]
+        return [s for s, f in _canvas_named(member, roster) if not f.get("lms_id")]
     return []
+
+
+def _canvas_named(member: Member, roster: dict[str, dict[str, str]]
+                  ) -> list[tuple[str, dict[str, str]]]:
+    return [(s, f) for s, f in roster.items()
+            if f.get("name") and member.name in {_nfc(n) for n in canvas_names(f["name"])}]
 
 
 def match(path: str, roster: dict[str, dict[str, str]]) -> Match:
@@ -209,6 +219,8 @@ def match(path: str, roster: dict[str, dict[str, str]]) -> Match:
     'sean'
     >>> match("studenttest_99_1_gearbox.ipynb", r).why
     'names nobody on the roster (Canvas user id 99, name studenttest)'
+    >>> match("leeann_99_1_gearbox.ipynb", r).why.split(": ")[1]
+    "its name is ann's, but ann is Canvas user 4411"
     """
     member = parse(path)
     ids = _by_id(path, member, roster)
@@ -217,7 +229,10 @@ def match(path: str, roster: dict[str, dict[str, str]]) -> Match:
         tied = sorted(s for s, (n, _) in ids.items() if n == best)
         if len(tied) > 1:
             return Match(None, "", f"matches {' and '.join(tied)} equally")
-        named = _by_name(member, roster)
+        # Any student who carries the name, lms_id or not: a name and an id that disagree
+        # may be a roster's lms_id typed wrong, which the instructor should hear of.
+        named = ([s for s, _ in _canvas_named(member, roster)] if member.layout == "canvas"
+                 else _by_name(member, roster))
         other = named[0] if len(named) == 1 and named[0] != tied[0] else None
         return Match(tied[0], ids[tied[0]][1], name_says=other)
     named = _by_name(member, roster)
@@ -226,7 +241,22 @@ def match(path: str, roster: dict[str, dict[str, str]]) -> Match:
     if len(named) > 1:
         return Match(None, "", f"its name {member.name!r} is the name of "
                                f"{' and '.join(sorted(named))}: give them lms_id in the roster")
-    return Match(None, "", "names nobody on the roster" + _what(path, member))
+    namesakes = "".join(f": its name is {s}'s, but {s} is Canvas user {f['lms_id']}"
+                        for s, f in _canvas_named(member, roster)[:1]
+                        if member.layout == "canvas")
+    return Match(None, "", "names nobody on the roster" + _what(path, member) + namesakes)
+
+
+def uploader(member: Member) -> str:
+    """The LMS user a member's name says sent it, in words.
+
+    >>> uploader(parse("studenttest_4242_9_a.ipynb"))
+    'Canvas user 4242 (studenttest)'
+    >>> uploader(parse("Ann Lee_17_assignsubmission_file/a.ipynb"))
+    'Moodle participant 17 (Ann Lee)'
+    """
+    what = {"canvas": "Canvas user", "moodle": "Moodle participant"}.get(member.layout)
+    return f"{what} {member.lms_id} ({member.name})" if what else "nobody the LMS names"
 
 
 def _what(path: str, member: Member) -> str:
