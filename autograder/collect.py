@@ -8,15 +8,19 @@ in the future or before the student's release is refused, and so is a notebook w
 signature names another student.
 
 **Whose member is it?** The release signature first (a member signed by a roster student is
-theirs whatever it is called; one whose signature and name disagree is *not filed*, and
-said); then its name (:func:`autograder.lms_zip.match`: student ids and LMS ids, then the
-display name when only one student carries it; filed by an id whose name is another
-student's, it says so). A member that belongs to nobody (Canvas's
-Test Student, a dropped student, a stray file) is listed and skipped; ``strict`` refuses the
-zip instead. ``__MACOSX/``, hidden files and files that are no ``.ipynb`` (in any case) are
-skipped with a note. When one student's attempt holds several notebooks, the one whose signed
-metadata names this assignment is filed and the others are reported; when that does not
-single one out, none is filed (collect the right one with ``--student``).
+theirs whatever it is called; one whose signature and name disagree is *not filed*, and said);
+then its name (:func:`autograder.lms_zip.match`: student ids and LMS ids, then the display name
+when only one student carries it; filed by an id whose name is another student's, it says so).
+The signature never outranks an LMS user who is provably not the signed student (a Canvas Test
+Student who uploaded ann's notebook): that member is listed and not filed (:func:`_member` says
+why that is the safe choice). Each stored version records the LMS user(s) who sent it (the
+store's ``origins``), also when its bytes were stored before, and an attempt is one student's
+files from one LMS user. A member that belongs to nobody (Canvas's Test Student, a dropped
+student, a stray file) is listed and skipped; ``strict`` refuses the zip instead.
+``__MACOSX/``, hidden files and files that are no ``.ipynb`` (in any case) are skipped with a
+note. When one student's attempt holds several notebooks, the one whose signed metadata names
+this assignment is filed and the others are reported; when that does not single one out, none
+is filed (collect the right one with ``--student``).
 
 **What time?** A zip member's date is never its submission time: an LMS writes the time of
 the download into every member (see :mod:`autograder.submission_times`), and any other zip
@@ -394,9 +398,11 @@ def _member(course: Course, assignment: str, file: Path, zf: zipfile.ZipFile,
     before) has another id. Filing it would make another person's upload ann's graded
     version, at that person's submission time, and name her feedback after their record;
     not filing loses nothing (the zip keeps it, the sentence names it) and ``--student``
-    files it when it truly is hers. When the roster cannot tell (no ``lms_id``, no member of
-    hers elsewhere) the signature files it, the uploader is recorded as its origin and said,
-    so the instructor can drop it."""
+    files it when it truly is hers. On Moodle, whose participant ids belong to one assignment
+    (a roster's ``lms_id`` may be another's), a roster name that is not the member's also
+    shows another person (Moodle writes the full name as it is). When the roster cannot tell
+    (no ``lms_id``, no name, no member of hers elsewhere) the signature files it, the
+    uploader is recorded as its origin and said, so the instructor can drop it."""
     origin = f"{file}:{info.filename}"
     if info.file_size > MAX_BYTES:
         raise CourseError(f"{origin}: larger than {MAX_BYTES // 1024**2} MB")

@@ -337,8 +337,8 @@ def test_canvas_feedback_zip_is_named_for_canvas_reupload(tmp_path):
     _download(course, tmp_path, {"leeann_17_9001_planar_2r.ipynb": "ann",
                                  "ngbo_LATE_18_9002_planar_2r-2.ipynb": "bo",
                                  "cy/planar_2r.ipynb": "cy",
-                                 # Canvas user 99 handed in ed's signed notebook: filed as
-                                 # ed's, but no upload may go to user 99's record
+                                 # Canvas user 99 (ed is 21) handed in ed's signed
+                                 # notebook: not filed, and no upload goes to 99's record
                                  "ozed_99_9003_planar_2r.ipynb": "ed"})
     pages = [_page(course, s) for s in ("ann", "bo", "cy", "di", "ed")]
     dest, left_out = feedback.write_zip(course, A, pages, tmp_path / "fb.zip", "canvas")
