@@ -364,13 +364,18 @@ def _own_lms_ids(course: Course, assignment: str, names: list[str],
     return own
 
 
-def _other_uploader(member: Member, signed: str, fields: dict[str, str],
+def _other_uploader(member: Member, signed: str, roster: dict[str, dict[str, str]],
                     own: set[tuple[str, str]]) -> str | None:
     """Why the LMS user who sent ``member`` is provably not ``signed`` (None: the roster
     cannot tell)."""
+    fields = roster[signed]
     lms_id = fields.get("lms_id", "")
     if member.layout == "canvas" and lms_id and lms_id != member.lms_id:
         return f"{signed} is Canvas user {lms_id}"
+    holders = sorted(s for s, f in roster.items()
+                     if s != signed and f.get("lms_id") == member.lms_id)
+    if member.layout == "canvas" and holders:  # found nobody only for a tie with a name
+        return f"Canvas user {member.lms_id} is {' and '.join(holders)} on the roster"
     theirs = sorted(i for layout, i in own if layout == member.layout)
     if theirs and member.lms_id not in theirs:
         what = "Canvas user" if member.layout == "canvas" else "Moodle participant"
@@ -394,7 +399,8 @@ def _member(course: Course, assignment: str, file: Path, zf: zipfile.ZipFile,
     is a roster student's (a Canvas Test Student who uploaded ann's notebook, a copy handed
     in from another account) is *not filed* when the roster or the download shows that user
     is someone else: ann's roster ``lms_id`` is another Canvas user (Canvas's ids are a
-    person's for good), or ann's own member of this assignment (in this zip or collected
+    person's for good), the member's Canvas user id is another roster student's (found nobody
+    only because a name ties), or ann's own member of this assignment (in this zip or collected
     before) has another id. Filing it would make another person's upload ann's graded
     version, at that person's submission time, and name her feedback after their record;
     not filing loses nothing (the zip keeps it, the sentence names it) and ``--student``
@@ -422,7 +428,7 @@ def _member(course: Course, assignment: str, file: Path, zf: zipfile.ZipFile,
     member = parse(info.filename)
     notes = []
     if named is None and member.layout != "plain":  # only the signature says whose it is
-        other = _other_uploader(member, who, known[who], own.get(who, set()))
+        other = _other_uploader(member, who, known, own.get(who, set()))
         if other is not None:
             return Skipped(origin, f"{origin}: not filed: uploaded by {uploader(member)}, who "
                            f"is not {who} ({other}), though its release signature is {who}'s: "

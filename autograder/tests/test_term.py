@@ -166,14 +166,19 @@ def test_a_member_with_an_unknown_or_ambiguous_name_is_skipped_or_strict_refuses
         assert code == 0 and message in err and "s1: " in err, err
         assert len(_versions(course, "s1")) == 1  # the good member, stored once
     assert _versions(course, "ab") == [] and _versions(course, "cd") == []
-    # The same names on s1's signed notebook: the signature says whose it is, and it is filed
-    for name in cases:
-        archive = _zip(tmp_path / "signed.zip", {name: _nb(course, "s1", name)})
-        code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r", *at,
-                            archive)
-        assert code == 0 and err.startswith("s1: stored version"), err
-        assert f"({name})" in _graded(course, "s1")
-    assert len(_versions(course, "s1")) == 3 and _versions(course, "ab") == []
+    # The same names on s1's signed notebook: the signature says whose it is, and it is filed,
+    # unless its Canvas user id is another roster student's (cd's 12): then another person
+    # sent s1's notebook, and it is not filed (issue 30, item 5)
+    archive = _zip(tmp_path / "signed.zip", {"zed_attempt.ipynb": _nb(course, "s1", "zed")})
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r", *at, archive)
+    assert code == 0 and err.startswith("s1: stored version"), err
+    assert "(zed)" in _graded(course, "s1")
+    name = "ab_12_99_planar_2r.ipynb"
+    archive = _zip(tmp_path / "signed.zip", {name: _nb(course, "s1", name)})
+    code, _, err = _cli(capsys, "--course", course.root, "collect", "planar_2r", *at, archive)
+    assert code == 0 and f"{name}: not filed: uploaded by Canvas user 12 (ab), who is not s1 " \
+        "(Canvas user 12 is cd on the roster)" in err, err
+    assert len(_versions(course, "s1")) == 2 and _versions(course, "ab") == []
 
 
 def test_broken_zips_are_refused_with_one_line(tmp_path, capsys):
