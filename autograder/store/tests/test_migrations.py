@@ -134,6 +134,26 @@ def test_migration_3_keeps_the_tokens_and_opens_sessions_for_them(tmp_path) -> N
     assert store.session(raw) is None
 
 
+def test_migration_4_records_the_lms_user_of_every_collected_version(tmp_path) -> None:
+    """The schema-0 course's two collected versions (a Canvas member of user 12, a Moodle
+    member of participant 7) get their origins; the web hand-in and the versions keep theirs.
+    The whole Test Student case is ``autograder/tests/test_origins.py``'s."""
+    root = _schema0(tmp_path)
+    _at_schema(root, 3)
+    db = _raw(root / "course.db")
+    before = [dict(r) for r in db.execute("SELECT * FROM versions ORDER BY id")]
+    db.close()
+    store = Store(root)
+    assert store.inspect("SELECT * FROM versions ORDER BY id") == before
+    got = store.inspect("SELECT v.student, o.lms, o.lms_user, o.member, o.source FROM origins "
+                        "o JOIN versions v ON v.id = o.version_id ORDER BY v.student")
+    assert got == [
+        {"student": "ann", "lms": "canvas", "lms_user": "12", "member": "ann_12_34_nb.ipynb",
+         "source": "canvas.zip"},
+        {"student": "bob", "lms": "moodle", "lms_user": "7",
+         "member": "Bob B_7_assignsubmission_file/nb.ipynb", "source": "moodle.zip"}]
+
+
 def test_after_migration_every_time_column_holds_one_form(tmp_path) -> None:
     store = Store(_schema0(tmp_path))
     seen = 0
