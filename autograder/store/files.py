@@ -37,6 +37,39 @@ def full_disk(exc: BaseException) -> bool:
     return "full" in str(exc).lower() and type(exc).__name__ == "OperationalError"
 
 
+def free_bytes(folder: Path) -> int:
+    """Bytes an unprivileged writer may still write on ``folder``'s file system (statvfs;
+    a quota is not seen here, only when a write fails with EDQUOT)."""
+    st = os.statvfs(folder)
+    return st.f_bavail * st.f_frsize
+
+
+def no_room(exc: BaseException, folder: Path, below: int) -> bool:
+    """Whether ``exc`` is the store failing for want of room on ``folder``'s disk: a
+    :class:`StoreFull`, what :func:`full_disk` recognises, or SQLite's bare ``disk I/O error``
+    while fewer than ``below`` bytes are free (SQLite says only that when it cannot grow the
+    WAL's shared-memory file on a full disk, e.g. opening a connection on a full tmpfs).
+
+    >>> import sqlite3, tempfile
+    >>> here = Path(tempfile.mkdtemp())
+    >>> no_room(StoreFull("x"), here, 0), no_room(OSError(errno.ENOSPC, "full"), here, 0)
+    (True, True)
+    >>> io_error = sqlite3.OperationalError("disk I/O error")
+    >>> no_room(io_error, here, 0), no_room(io_error, here, free_bytes(here) + 1)
+    (False, True)
+    >>> no_room(ValueError("disk I/O error"), here, free_bytes(here) + 1)
+    False
+    """
+    if isinstance(exc, StoreFull) or full_disk(exc):
+        return True
+    if type(exc).__name__ != "OperationalError" or "disk i/o error" not in str(exc).lower():
+        return False
+    try:
+        return free_bytes(folder) < below
+    except OSError:
+        return False
+
+
 def sync_dir(folder: Path) -> None:
     """fsync a folder, so that a rename or a new file in it survives a power cut."""
     fd = os.open(folder, os.O_RDONLY)
