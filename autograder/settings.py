@@ -84,3 +84,17 @@ HANDIN_WINDOW = 600
 #: part's points, no sentence: those name expected values), ``hints`` (the page with each
 #: part's hint: what is wrong and why, nothing of the key), ``full`` (the feedback page).
 FEEDBACK_POLICY = {"before_due": "hints", "after_due": "full"}
+
+# ------------------------------------------------------------------ the server's health and faults
+#: Seconds the oldest unfinished grading job (queued or leased) may wait before ``/healthz``
+#: fails: two workers grade a few hand-ins a second, so a job ten minutes old means grading
+#: has stopped (or fallen hopelessly behind), which is what a monitor must hear about.
+HEALTH_JOB_AGE = 600.0
+#: Free bytes on the course's disk below which ``/healthz`` says the disk is full and paused
+#: workers keep waiting: a hand-in, its result file and its gradebook rows need a few 100 KB.
+MIN_FREE_BYTES = 1024**2
+#: A worker's first and longest wait (s) before it tries again after a failure (a full disk,
+#: or an exception that restarted it): each failure in a row doubles the wait up to the
+#: longest, so a fault that lasts costs a try every few seconds, not a busy loop.
+WORKER_RETRY_FIRST = 0.5
+WORKER_RETRY_MAX = 8.0
