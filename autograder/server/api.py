@@ -8,7 +8,7 @@ from starlette.responses import JSONResponse, Response
 from starlette.routing import Route
 
 from . import views
-from .app import MAX_BODY_BYTES, server
+from .app import MAX_BODY_BYTES, healthz, server
 from .handins import receive
 from .instructor import export_csv, instructor, submissions_json
 from .student import notebook, own_assignment, own_version, signed_in, student
@@ -54,6 +54,5 @@ def routes() -> list[Route]:
         Route("/api/submissions/{vid}", submission),
         Route("/api/instructor/assignments/{name}/submissions", instructor_submissions),
         Route("/api/instructor/export.csv", export_csv),
-        Route("/healthz", lambda r: JSONResponse({"ok": True, "draining":
-                                                  server(r).draining})),
+        Route("/healthz", healthz),
     ]

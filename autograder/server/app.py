@@ -5,11 +5,18 @@ Every response carries the security headers of :data:`SECURITY_HEADERS` (a CSP t
 only the server's own scripts and styles); pages that show what a student's notebook produced
 (feedback, a release's 3D scene) are served under :data:`SANDBOXED_CSP` instead: a sandbox
 with no origin, so nothing in them can read the session or call the API.
+
+Faults degrade and recover: a full disk answers every write 507 with a sentence (one handler
+for :class:`~autograder.store.StoreFull`, wherever it is raised) while reads keep working (the
+server holds one store connection open, :meth:`~autograder.store.Store.kept_open`); the workers
+pause and resume by themselves. ``/healthz`` (:func:`healthz`) answers 503 while anything
+stops grading. At start, the files a killed process left are swept and counted in the log.
 """
 
 from __future__ import annotations
 
 import contextlib
+import logging
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,9 +36,11 @@ from starlette.templating import Jinja2Templates
 from ..course import Course
 from ..execution import Limits
 from ..identity import derived_key
-from ..settings import MAX_SUBMISSION_BYTES
-from .workers import Workers
+from ..settings import HEALTH_JOB_AGE, MAX_SUBMISSION_BYTES, MIN_FREE_BYTES
+from ..store import OperationalError, StoreFull, free_bytes, no_room
+from .workers import DISK_FULL, Workers
 
+log = logging.getLogger("autograder.server")
 HERE = Path(__file__).parent
 #: A hand-in's request body: the notebook (at most MAX_SUBMISSION_BYTES) and the form's
 #: few small fields.
@@ -91,6 +100,68 @@ async def _problem(request: Request, exc: Exception) -> Response:
         status_code=status, headers=headers)
 
 
+#: What a write on a full disk answers (507), whichever route it was.
+STORE_FULL = ("the course's disk is full: nothing was stored. Try again later; your instructor "
+              "has been told by the server's log.")
+
+
+async def _store_full(request: Request, exc: Exception) -> Response:
+    """507 with :data:`STORE_FULL` for a write that found no room (a hand-in, a sign-in that
+    stores a token, a form, an LTI launch): nothing of it was stored, so it may be repeated.
+    An OSError of ENOSPC or EDQUOT (a course file written outside the store: deadlines, a
+    policy) and SQLite's bare "disk I/O error" when the disk is (nearly) full count too (see
+    :func:`~autograder.store.no_room`); any other OSError or error of SQLite stays a 500."""
+    if not isinstance(exc, StoreFull) and not no_room(exc, server(request).course.root,
+                                                       MIN_FREE_BYTES):
+        raise exc
+    log.error("%s %s refused, the disk is full: %s", request.method, request.url.path, exc)
+    return await _problem(request, Problem(507, STORE_FULL))
+
+
+def healthz(request: Request) -> Response:
+    """``GET /healthz``: 200 when grading can go on, 503 with ``problems`` (one sentence each)
+    when it cannot: a grading thread not running, workers paused by a full disk, less than
+    MIN_FREE_BYTES free on the course's disk, the store unreadable, or a job older than
+    HEALTH_JOB_AGE. Also reported: the workers (:meth:`Workers.health`), the queue's length
+    and its oldest job's age, the disk's free bytes. While draining, stopped workers are no
+    problem (they are being stopped)."""
+    srv = server(request)
+    problems: list[str] = []
+    workers = srv.workers.health()
+    down = []
+    if workers["alive"] < workers["count"]:
+        down.append(f"{workers['count'] - workers['alive']} of {workers['count']} grading "
+                    "workers")
+    down += [f"the {name}" for name, key in (("recorder", "recorder"),
+                                            ("lease renewer", "leases")) if not workers[key]]
+    if down and not srv.draining:
+        problems.append(f"not running: {', '.join(down)}")
+    if workers["paused"] == DISK_FULL:
+        problems.append(f"grading is paused since {workers['paused_for']:.0f} s: the course's "
+                        "disk is full")
+    try:
+        free = free_bytes(srv.course.root)
+    except OSError:
+        free = None
+    if free is not None and free < MIN_FREE_BYTES:
+        problems.append(f"the course's disk has {free} bytes free (less than {MIN_FREE_BYTES})")
+    queue: dict = {"queued": None, "running": None, "oldest_age": None}
+    try:
+        jobs = srv.course.store.queue_health()
+    except Exception as exc:  # noqa: BLE001 - the answer is that it cannot be read
+        problems.append(f"the store cannot be read: {type(exc).__name__}: {exc}")
+    else:
+        age = None if jobs.oldest_age is None else round(jobs.oldest_age, 1)
+        queue = {"queued": jobs.queued, "running": jobs.running, "oldest_age": age}
+        if age is not None and age > HEALTH_JOB_AGE:
+            problems.append(f"the oldest grading job has waited {age:.0f} s (more than "
+                            f"{HEALTH_JOB_AGE:.0f} s)")
+    body = {"ok": not problems, "draining": srv.draining, "problems": problems,
+            "workers": workers, "queue": queue,
+            "disk": {"free_bytes": free, "full": free is not None and free < MIN_FREE_BYTES}}
+    return JSONResponse(body, status_code=503 if problems else 200)
+
+
 class SecurityHeaders:
     """Adds :data:`SECURITY_HEADERS` to every response (a response that set its own CSP keeps
     it), and answers a declared body over :data:`MAX_BODY_BYTES` with 413 before any of it is
@@ -135,6 +206,30 @@ def _templates() -> Jinja2Templates:
     return Jinja2Templates(env=env)
 
 
+def _start_up(course: Course) -> None:
+    """What a start does before the workers: sweep what a killed process left (counted in the
+    log), and make nbgrader's master releases once, before workers race to them. Neither
+    stops a start on a full disk: the workers make a master when they need it, and the
+    server must come up to say what is wrong."""
+    from ..registry import names
+
+    try:
+        orphans, temporaries = course.store.sweep_leftovers()
+    except OSError as exc:
+        log.warning("could not sweep the leftovers of a stopped process: %s", exc)
+    else:
+        log.info("swept %d version files no row names and %d unfinished temporary files",
+                 orphans, temporaries)
+    for name in names():
+        if course.roster(name):
+            try:
+                course.ensure_master(name)
+            except Exception as exc:  # noqa: BLE001 - a worker tries again when it grades
+                if not no_room(exc, course.root, MIN_FREE_BYTES):
+                    raise
+                log.error("no room for nbgrader's master release of %s: %s", name, exc)
+
+
 def create_app(course: Course, *, workers: int = 2, sandbox: bool = True,
                base_url: str = "http://127.0.0.1:8000", limits: Limits | None = None,
                poll: float = 1.0, drain_seconds: float = 60.0) -> Starlette:
@@ -147,17 +242,14 @@ def create_app(course: Course, *, workers: int = 2, sandbox: bool = True,
 
     @contextlib.asynccontextmanager
     async def lifespan(app: Starlette) -> AsyncIterator[None]:
-        from ..registry import names
-
-        for name in names():  # nbgrader's master release, once, before workers race to it
-            if course.roster(name):
-                course.ensure_master(name)
-        pool.start()
-        poster.start()
-        yield
-        state.draining = True
-        pool.drain(drain_seconds)
-        poster.stop()
+        with course.store.kept_open():  # reads go on when the disk is full (see kept_open)
+            _start_up(course)
+            pool.start()
+            poster.start()
+            yield
+            state.draining = True
+            pool.drain(drain_seconds)
+            poster.stop()
 
     secret = derived_key(course.seed, "session").hex()
     app = Starlette(
@@ -167,7 +259,9 @@ def create_app(course: Course, *, workers: int = 2, sandbox: bool = True,
                     Middleware(SessionMiddleware, secret_key=secret, session_cookie="session",
                                same_site="lax", https_only=base_url.startswith("https://"),
                                max_age=14 * 24 * 3600)],
-        exception_handlers={HTTPException: _problem, Exception: _problem},
+        exception_handlers={HTTPException: _problem, StoreFull: _store_full,
+                            OperationalError: _store_full, OSError: _store_full,
+                            Exception: _problem},
         lifespan=lifespan,
     )
     app.state.server = state

@@ -29,6 +29,7 @@ from ..course import CourseError
 from ..identity import current, has_instructor_token, new_instructor_token, student_token
 from ..lti import people, tool
 from ..lti.adapters import OnceNonceSession, StoreLaunchData, connector_class
+from ..store import StoreFull
 from . import auth
 from .app import Problem, server
 
@@ -175,7 +176,7 @@ def _checked(fn, *args):
 
     try:
         return fn(*args)
-    except Problem:
+    except (Problem, StoreFull):  # a full disk is the app's 507, not a refused launch
         raise
     except CourseError as exc:
         raise Problem(400 if "key pair" not in str(exc) else 503, str(exc)) from None

@@ -13,6 +13,7 @@ import contextlib
 import csv
 import fcntl
 import io
+import logging
 import signal
 import sys
 from collections.abc import Iterator
@@ -49,6 +50,7 @@ def serve(course: Course, *, host: str, port: int, workers: int, base_url: str |
                               "students' code without it. Pass --unsafe-no-sandbox only for "
                               "trusted notebooks.")
     base = (base_url or f"http://{host}:{port}").rstrip("/")
+    _log_to_stderr()
     with serve_lock(course):
         if not has_instructor_token(course.store):
             token = new_instructor_token(course.store)
@@ -63,6 +65,19 @@ def serve(course: Course, *, host: str, port: int, workers: int, base_url: str |
         with _drained_exit():
             uvicorn.Server(config).run()
     return 0
+
+
+def _log_to_stderr() -> None:
+    """The server's own log lines (the sweep's counts, a full disk's pause and resumption, a
+    restarted worker) on stderr from INFO up: without a handler Python would print only
+    warnings and worse, and the start's sweep count would never be seen."""
+    logger = logging.getLogger("autograder.server")
+    if not logger.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+        logger.addHandler(handler)
+        logger.setLevel(logging.INFO)
+        logger.propagate = False  # once, not again through a root handler someone set
 
 
 @contextlib.contextmanager

@@ -556,7 +556,8 @@ TABLE: dict[str, list[Ask]] = {
                            "placed the tool", form={"assignment": A})],
     "/lti/jwks": [Ask("GET", "/lti/jwks", "anon", 503, "the tool has no key pair yet")],
     "/healthz": [Ask("GET", "/healthz", "anon", 200,
-                     check=lambda r, s, w: r.json() == {"ok": True, "draining": False})],
+                     check=lambda r, s, w: (r.json()["ok"], r.json()["draining"]) == (True,
+                                                                                 False))],
     "/static": [Ask("GET", "/static/style.css", "anon", 200),
                 Ask("GET", "/static/..%2Fcourse.db", "anon", 404),
                 Ask("GET", "/static/..%2F..%2Fstore.py", "anon", 404)],
@@ -1054,7 +1055,8 @@ def test_while_draining_hand_ins_are_503_with_retry_after(shared: Shared) -> Non
         r = page_hand_in(shared.sessions["cat"], B, data)
         refused(r, 503, "The server is restarting")
         assert int(r.headers["retry-after"]) > 0
-        assert shared.client.get("/healthz").json() == {"ok": True, "draining": True}
+        health = shared.client.get("/healthz").json()
+        assert (health["ok"], health["draining"]) == (True, True)
         assert shared.client.get("/api/me", headers=bearer(shared.tokens["cat"])).status_code == 200
     finally:
         state.draining = False
