@@ -80,8 +80,59 @@ def pytest_report_header(config) -> str:
             f"browser: {browser or 'NOT AVAILABLE (no chromium)'}")
 
 
-@pytest.hookimpl(trylast=True)  # after -m has deselected what the run does not want
-def pytest_collection_modifyitems(session, config, items) -> None:
+def resolves_to(item: pytest.Item, name: str, module: str) -> bool:
+    """Whether ``item`` gets the fixture ``name`` defined in ``module`` (a module's
+    ``__name__``), directly or through another fixture.
+
+    Parameters
+    ----------
+    item
+        A collected test.
+    name
+        The fixture's name.
+    module
+        The ``__name__`` of the module that defines the fixture.
+
+    Returns
+    -------
+    bool
+        True when the definition the test resolves ``name`` to is that one, or overrides it
+        and requests it (pytest's ``def site(site): ...``).
+
+    Notes
+    -----
+    A name alone says nothing: the server's tests have a ``site`` fixture of their own (a
+    running course server) that is not the built book, and keying on the name once left 43 of
+    them out of ``make test-fast``.
+    """
+    info = getattr(item, "_fixtureinfo", None)  # a doctest's or a plain item's may have none
+    definitions = info.name2fixturedefs.get(name, ()) if info is not None else ()
+    # The last definition is the one the test gets; one that requests its own name extends the
+    # one before it, so walk back while that is so.
+    for definition in reversed(definitions):
+        func = definition.func
+        if (getattr(func, "__module__", None), getattr(func, "__qualname__", None)) == (module,
+                                                                                      name):
+            return True
+        if name not in definition.argnames:
+            return False
+    return False
+
+
+#: The fixtures of this module that start chromium: a test that gets one is a ``browser`` test.
+CHROMIUM_FIXTURES = ("browser", "chromium")
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_collection_modifyitems(session, config, items) -> Iterator[None]:
+    """Mark ``browser`` every test that gets this module's chromium (:func:`browser`,
+    :func:`chromium`), by the fixture definition it resolves to, before ``-m`` deselects by
+    marker; then, once ``-m`` has deselected what the run does not want, stop the run when the
+    selected tests need what this machine lacks."""
+    for item in items:
+        if any(resolves_to(item, name, __name__) for name in CHROMIUM_FIXTURES):
+            item.add_marker(pytest.mark.browser)
+    yield  # every other plugin's hook, -m's deselection among them (it edits items in place)
     wanted = {m for item in items for m in ("sandbox", "browser") if item.get_closest_marker(m)}
     missing = []
     if "sandbox" in wanted:

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from autograder.tests import machine
+
 # The ``browser`` fixture (the site tests' chromium, launched from the session's one playwright
 # driver) lives in autograder.tests.machine.
 
@@ -82,11 +84,16 @@ def screenshots() -> Path:
 
 @pytest.hookimpl(tryfirst=True)  # before -m deselects by marker
 def pytest_collection_modifyitems(config, items):
-    """Tests that drive chromium are ``browser`` tests; those that only read the built site
-    are ``site`` tests (they need ``make book``, not a browser)."""
+    """Tests that only read the built site (they get :func:`site`, this module's, directly or
+    through :func:`server`) are ``site`` tests: they need ``make book``, not a browser.
+
+    Those that drive chromium are ``browser`` tests instead (marked by
+    :func:`autograder.tests.machine.pytest_collection_modifyitems`). Both go by the fixture
+    definition a test resolves to, never by a name: the server's tests have a ``site`` of
+    their own (a course server).
+    """
     for item in items:
-        names = getattr(item, "fixturenames", ())
-        if "browser" in names:
-            item.add_marker(pytest.mark.browser)
-        elif "site" in names:
+        if machine.resolves_to(item, "site", __name__) and not any(
+                machine.resolves_to(item, name, machine.__name__)
+                for name in machine.CHROMIUM_FIXTURES):
             item.add_marker(pytest.mark.site)
