@@ -2,13 +2,15 @@
 
 Commands: assignments, variant, release, collect, versions, drop-version, deadline, extend,
 late-policy, grade, feedback, export, similarity, stress, exam, practice. Errors print one line
-naming the file and the problem, and exit with status 1.
+naming the file and the problem, and exit with status 1; with ``--debug`` (or
+``AUTOGRADER_DEBUG=1``) the traceback comes first.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -22,6 +24,10 @@ from .terminal import tz_option as _tz_option
 from .terminal import zoned as _zoned
 
 DEFAULT_COURSE = "./course"
+#: The environment's ``--debug`` (for a run whose command line is not one's own, e.g. a cron job).
+DEBUG_ENV = "AUTOGRADER_DEBUG"
+#: Values of ``$AUTOGRADER_DEBUG`` that leave it off (any other turns it on).
+_DEBUG_OFF = ("", "0", "false", "no", "off")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -31,6 +37,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--exercises", type=Path, metavar="DIR",
                    help=f"the folder of exercises (default: ${registry.EXERCISES_ENV}, else "
                         "exercises/ beside the package, the checkout's)")
+    p.add_argument("--debug", action="store_true",
+                   help="on an error, print its traceback before the one-line message (also "
+                        f"${DEBUG_ENV}=1)")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _release_commands(sub)
     _term_commands(sub)
@@ -596,5 +605,34 @@ def main(argv: list[str] | None = None) -> int:
         _silence_stdout()
         return BROKEN_PIPE_STATUS
     except (CourseError, ValueError, OSError) as exc:
+        if debugging(args.debug, os.environ):
+            import traceback
+
+            # Where it was raised, for a report or a fix; the sentence stays the last line.
+            traceback.print_exc(file=sys.stderr)
         print(f"error: {exc}", file=sys.stderr)
         return 1
+
+
+def debugging(flag: bool, environ) -> bool:
+    """Whether an error shows its traceback.
+
+    Parameters
+    ----------
+    flag
+        The command line's ``--debug``.
+    environ
+        The environment; ``$AUTOGRADER_DEBUG`` turns it on unless it is empty, ``0``,
+        ``false``, ``no`` or ``off`` (any case).
+
+    Returns
+    -------
+    bool
+        True when either asks for it.
+
+    Examples
+    --------
+    >>> debugging(False, {"AUTOGRADER_DEBUG": "1"}), debugging(False, {"AUTOGRADER_DEBUG": "0"})
+    (True, False)
+    """
+    return flag or environ.get(DEBUG_ENV, "").strip().lower() not in _DEBUG_OFF
