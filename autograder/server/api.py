@@ -8,8 +8,9 @@ from starlette.responses import JSONResponse, Response
 from starlette.routing import Route
 
 from . import views
-from .app import MAX_BODY_BYTES, healthz, server
+from .base import MAX_BODY_BYTES, server
 from .handins import receive
+from .health import healthz
 from .instructor import export_csv, instructor, submissions_json
 from .student import notebook, own_assignment, own_version, signed_in, student
 

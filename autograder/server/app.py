@@ -9,7 +9,7 @@ with no origin, so nothing in them can read the session or call the API.
 Faults degrade and recover: a full disk answers every write 507 with a sentence (one handler
 for :class:`~autograder.store.StoreFull`, wherever it is raised) while reads keep working (the
 server holds one store connection open, :meth:`~autograder.store.Store.kept_open`); the workers
-pause and resume by themselves. ``/healthz`` (:func:`healthz`) answers 503 while anything
+pause and resume by themselves. ``/healthz`` (:func:`.health.healthz`) answers 503 while anything
 stops grading. At start, the files a killed process left are swept and counted in the log.
 """
 
@@ -18,7 +18,6 @@ from __future__ import annotations
 import contextlib
 import logging
 from collections.abc import AsyncIterator
-from dataclasses import dataclass
 from pathlib import Path
 
 from jinja2 import Environment, FileSystemLoader, select_autoescape
@@ -36,57 +35,22 @@ from starlette.templating import Jinja2Templates
 from ..course import Course
 from ..execution import Limits
 from ..identity import derived_key
-from ..settings import HEALTH_JOB_AGE, MAX_SUBMISSION_BYTES, MIN_FREE_BYTES, SESSION_SECONDS
-from ..store import OperationalError, StoreFull, free_bytes, no_room
-from .workers import DISK_FULL, Workers
+from ..settings import MAX_SUBMISSION_BYTES, MIN_FREE_BYTES, SESSION_SECONDS
+from ..store import OperationalError, StoreFull, no_room
+from . import api, instructor, lti, student
+from .base import (
+    MAX_BODY_BYTES,
+    SECURITY_HEADERS,
+    STORE_FULL,
+    Problem,
+    Server,
+    server,
+    wants_json,
+)
+from .workers import Workers
 
 log = logging.getLogger("autograder.server")
 HERE = Path(__file__).parent
-#: A hand-in's request body: the notebook (at most MAX_SUBMISSION_BYTES) and the form's
-#: few small fields.
-MAX_BODY_BYTES = MAX_SUBMISSION_BYTES + 64 * 1024
-SECURITY_HEADERS = {
-    "content-security-policy": "default-src 'none'; script-src 'self'; style-src 'self'; "
-                               "img-src 'self' data:; form-action 'self'; "
-                               "frame-ancestors 'none'; base-uri 'none'",
-    "x-content-type-options": "nosniff",
-    "referrer-policy": "no-referrer",  # a login link's token never leaves in a Referer
-    "x-frame-options": "DENY",
-    "cross-origin-opener-policy": "same-origin",
-}
-#: Feedback pages and release files: their inline scripts run (the 3D viewer), in a sandbox
-#: without an origin, with no network.
-SANDBOXED_CSP = ("sandbox allow-scripts; default-src 'none'; script-src 'unsafe-inline'; "
-                 "style-src 'unsafe-inline'; img-src data: blob:; font-src data:; "
-                 "frame-src 'self'; child-src 'self'; frame-ancestors 'none'")
-
-
-class Problem(HTTPException):
-    """A request refused with one sentence (shown on the page, or as ``{"error": ...}``)."""
-
-    def __init__(self, status: int, sentence: str, headers: dict | None = None) -> None:
-        super().__init__(status_code=status, detail=sentence, headers=headers)
-
-
-@dataclass
-class Server:
-    """What the routes share (``request.app.state.server``)."""
-
-    course: Course
-    workers: Workers
-    templates: Jinja2Templates
-    base_url: str
-    draining: bool = False
-
-
-def server(request: Request) -> Server:
-    return request.app.state.server
-
-
-def wants_json(request: Request) -> bool:
-    return request.url.path.startswith("/api/")
-
-
 async def _problem(request: Request, exc: Exception) -> Response:
     status = getattr(exc, "status_code", 500)
     sentence = str(getattr(exc, "detail", "")) or "Something went wrong."
@@ -100,11 +64,6 @@ async def _problem(request: Request, exc: Exception) -> Response:
         status_code=status, headers=headers)
 
 
-#: What a write on a full disk answers (507), whichever route it was.
-STORE_FULL = ("the course's disk is full: nothing was stored. Try again later; your instructor "
-              "has been told by the server's log.")
-
-
 async def _store_full(request: Request, exc: Exception) -> Response:
     """507 with :data:`STORE_FULL` for a write that found no room (a hand-in, a sign-in that
     stores a token, a form, an LTI launch): nothing of it was stored, so it may be repeated.
@@ -116,50 +75,6 @@ async def _store_full(request: Request, exc: Exception) -> Response:
         raise exc
     log.error("%s %s refused, the disk is full: %s", request.method, request.url.path, exc)
     return await _problem(request, Problem(507, STORE_FULL))
-
-
-def healthz(request: Request) -> Response:
-    """``GET /healthz``: 200 when grading can go on, 503 with ``problems`` (one sentence each)
-    when it cannot: a grading thread not running, workers paused by a full disk, less than
-    MIN_FREE_BYTES free on the course's disk, the store unreadable, or a job older than
-    HEALTH_JOB_AGE. Also reported: the workers (:meth:`Workers.health`), the queue's length
-    and its oldest job's age, the disk's free bytes. While draining, stopped workers are no
-    problem (they are being stopped)."""
-    srv = server(request)
-    problems: list[str] = []
-    workers = srv.workers.health()
-    down = []
-    if workers["alive"] < workers["count"]:
-        down.append(f"{workers['count'] - workers['alive']} of {workers['count']} grading "
-                    "workers")
-    down += [f"the {name}" for name, key in (("recorder", "recorder"),
-                                            ("lease renewer", "leases")) if not workers[key]]
-    if down and not srv.draining:
-        problems.append(f"not running: {', '.join(down)}")
-    if workers["paused"] == DISK_FULL:
-        problems.append(f"grading is paused since {workers['paused_for']:.0f} s: the course's "
-                        "disk is full")
-    try:
-        free = free_bytes(srv.course.root)
-    except OSError:
-        free = None
-    if free is not None and free < MIN_FREE_BYTES:
-        problems.append(f"the course's disk has {free} bytes free (less than {MIN_FREE_BYTES})")
-    queue: dict = {"queued": None, "running": None, "oldest_age": None}
-    try:
-        jobs = srv.course.store.queue_health()
-    except Exception as exc:  # noqa: BLE001 - the answer is that it cannot be read
-        problems.append(f"the store cannot be read: {type(exc).__name__}: {exc}")
-    else:
-        age = None if jobs.oldest_age is None else round(jobs.oldest_age, 1)
-        queue = {"queued": jobs.queued, "running": jobs.running, "oldest_age": age}
-        if age is not None and age > HEALTH_JOB_AGE:
-            problems.append(f"the oldest grading job has waited {age:.0f} s (more than "
-                            f"{HEALTH_JOB_AGE:.0f} s)")
-    body = {"ok": not problems, "draining": srv.draining, "problems": problems,
-            "workers": workers, "queue": queue,
-            "disk": {"free_bytes": free, "full": free is not None and free < MIN_FREE_BYTES}}
-    return JSONResponse(body, status_code=503 if problems else 200)
 
 
 class SecurityHeaders:
@@ -234,7 +149,6 @@ def create_app(course: Course, *, workers: int = 2, sandbox: bool = True,
                base_url: str = "http://127.0.0.1:8000", limits: Limits | None = None,
                poll: float = 1.0, drain_seconds: float = 60.0) -> Starlette:
     """The course server of ``course`` (its ``workers`` grading threads start with it)."""
-    from . import api, instructor, lti, student
 
     pool = Workers(course, workers, sandbox=sandbox, limits=limits, poll=poll)
     poster = lti.ScorePoster(course, poll=2.0)

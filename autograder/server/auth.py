@@ -106,7 +106,7 @@ def csrf_ok(request: Request, sent: str | None) -> bool:
 
 async def checked_form(request: Request) -> dict[str, str]:
     """A small form's text fields, once its CSRF token is checked (403 otherwise)."""
-    from .app import Problem
+    from .base import Problem
 
     form = await request.form(max_files=0, max_fields=8)
     if not csrf_ok(request, form.get("csrf")):

@@ -24,8 +24,8 @@ from ..handin import HandIn, Refused, hand_in
 from ..identity import Identity
 from ..settings import HANDIN_WINDOW, HANDINS_PER_WINDOW, MAX_SUBMISSION_BYTES
 from ..store import DatabaseError, StoreFull
-from .app import Problem, Server
 from .auth import csrf_ok
+from .base import Problem, Server
 from .views import released_to
 
 log = logging.getLogger("autograder.server")

@@ -20,7 +20,7 @@ from ..course import Course, CourseError, check_student_id
 from ..identity import Identity
 from ..utc import iso
 from . import auth, views
-from .app import Problem, server
+from .base import Problem, server
 from .student import NOT_FOUND, own_version, signed_in
 
 

@@ -31,7 +31,7 @@ from ..lti import people, tool
 from ..lti.adapters import OnceNonceSession, StoreLaunchData, connector_class
 from ..store import StoreFull
 from . import auth
-from .app import Problem, server
+from .base import Problem, server
 
 CLAIM = "https://purl.imsglobal.org/spec/lti/claim/"
 AGS_CLAIM = "https://purl.imsglobal.org/spec/lti-ags/claim/endpoint"

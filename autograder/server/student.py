@@ -15,7 +15,7 @@ from starlette.routing import Route
 from .. import registry
 from ..identity import Identity, resolve
 from . import auth, views
-from .app import MAX_BODY_BYTES, SANDBOXED_CSP, Problem, server
+from .base import MAX_BODY_BYTES, SANDBOXED_CSP, Problem, server
 from .handins import receive
 from .workers import version_page
 

@@ -46,7 +46,8 @@ from autograder.policy import Policy, policy, set_policy
 from autograder.protocol import PartResult
 from autograder.results import Result, Status
 from autograder.server import views
-from autograder.server.app import MAX_BODY_BYTES, SANDBOXED_CSP, create_app
+from autograder.server.app import create_app
+from autograder.server.base import MAX_BODY_BYTES, SANDBOXED_CSP
 from autograder.settings import (
     FEEDBACK_POLICY,
     HANDIN_WINDOW,

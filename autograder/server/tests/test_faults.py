@@ -27,9 +27,10 @@ import pytest
 import autograder.store
 from autograder import deadlines, identity
 from autograder.course import Course
-from autograder.server import app as app_module
+from autograder.server import health as health_module
 from autograder.server import workers as workers_module
-from autograder.server.app import STORE_FULL, create_app
+from autograder.server.app import create_app
+from autograder.server.base import STORE_FULL
 from autograder.settings import HEALTH_JOB_AGE, MIN_FREE_BYTES
 from autograder.store import StoreFull
 from autograder.tests.fixtures.engine import FULL, HONEST, NAME, planar  # noqa: F401
@@ -237,7 +238,7 @@ def test_healthz_fails_when_the_oldest_job_is_older_than_the_limit(site) -> None
 
 def test_healthz_fails_below_the_free_bytes_it_needs(site, monkeypatch) -> None:
     for free, status in ((MIN_FREE_BYTES, 200), (MIN_FREE_BYTES - 1, 503)):
-        monkeypatch.setattr(app_module, "free_bytes", lambda folder, free=free: free)
+        monkeypatch.setattr(health_module, "free_bytes", lambda folder, free=free: free)
         code, body = health(site.client)
         assert code == status and body["disk"] == {"free_bytes": free,
                                                    "full": status == 503}, body

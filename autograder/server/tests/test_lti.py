@@ -407,7 +407,7 @@ def test_a_launch_on_a_full_disk_is_507_with_a_sentence(tool_site, platform, mon
     import sqlite3
 
     import autograder.store
-    from autograder.server.app import STORE_FULL
+    from autograder.server.base import STORE_FULL
 
     course, client = tool_site
     real = autograder.store.Store.transaction

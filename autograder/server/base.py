@@ -1,0 +1,66 @@
+"""What the course server's routes share: the :class:`Server` state of one app, the
+:class:`Problem` a route raises to refuse a request with one sentence, and the limits and
+headers every response obeys. Imported by the routes and by :mod:`.app` (which assembles them),
+it imports none of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from starlette.exceptions import HTTPException
+from starlette.requests import Request
+from starlette.templating import Jinja2Templates
+
+from ..course import Course
+from ..settings import MAX_SUBMISSION_BYTES
+from .workers import Workers
+
+#: A hand-in's request body: the notebook (at most MAX_SUBMISSION_BYTES) and the form's
+#: few small fields.
+MAX_BODY_BYTES = MAX_SUBMISSION_BYTES + 64 * 1024
+SECURITY_HEADERS = {
+    "content-security-policy": "default-src 'none'; script-src 'self'; style-src 'self'; "
+                               "img-src 'self' data:; form-action 'self'; "
+                               "frame-ancestors 'none'; base-uri 'none'",
+    "x-content-type-options": "nosniff",
+    "referrer-policy": "no-referrer",  # a login link's token never leaves in a Referer
+    "x-frame-options": "DENY",
+    "cross-origin-opener-policy": "same-origin",
+}
+#: Feedback pages and release files: their inline scripts run (the 3D viewer), in a sandbox
+#: without an origin, with no network.
+SANDBOXED_CSP = ("sandbox allow-scripts; default-src 'none'; script-src 'unsafe-inline'; "
+                 "style-src 'unsafe-inline'; img-src data: blob:; font-src data:; "
+                 "frame-src 'self'; child-src 'self'; frame-ancestors 'none'")
+
+
+class Problem(HTTPException):
+    """A request refused with one sentence (shown on the page, or as ``{"error": ...}``)."""
+
+    def __init__(self, status: int, sentence: str, headers: dict | None = None) -> None:
+        super().__init__(status_code=status, detail=sentence, headers=headers)
+
+
+@dataclass
+class Server:
+    """What the routes share (``request.app.state.server``)."""
+
+    course: Course
+    workers: Workers
+    templates: Jinja2Templates
+    base_url: str
+    draining: bool = False
+
+
+def server(request: Request) -> Server:
+    return request.app.state.server
+
+
+def wants_json(request: Request) -> bool:
+    return request.url.path.startswith("/api/")
+
+
+#: What a write on a full disk answers (507), whichever route it was.
+STORE_FULL = ("the course's disk is full: nothing was stored. Try again later; your instructor "
+              "has been told by the server's log.")
