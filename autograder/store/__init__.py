@@ -37,7 +37,15 @@ from .database import (
     reading,
 )
 from .files import StoreFull, durable_write, file_lock, full_disk, sweep, sync_dir
-from .jobs import LEASE_SECONDS, MAX_ATTEMPTS, Job, JobRecords, StoredResult, owner_name
+from .jobs import (
+    LEASE_SECONDS,
+    MAX_ATTEMPTS,
+    Job,
+    JobRecords,
+    StoredResult,
+    VersionClaim,
+    owner_name,
+)
 from .lti import LtiRecords
 from .migrations import SCHEMA_VERSION
 from .people import PeopleRecords
@@ -46,6 +54,7 @@ from .versions import Version, VersionRecords
 __all__ = [
     "DB_NAME", "LEASE_SECONDS", "MAX_ATTEMPTS", "SCHEMA_VERSION", "DatabaseError", "Job",
     "OperationalError", "SchemaTooNew", "Store", "StoreFull", "StoredResult", "Version",
+    "VersionClaim",
     "copy_database", "durable_write", "file_lock", "full_disk", "owner_name", "read_only_rows",
     "reading", "sweep", "sync_dir",
 ]

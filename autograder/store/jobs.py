@@ -4,7 +4,22 @@ workers and a regrade all take from, and one ``results`` row per finished job.
 A worker *leases* a job (owner, expiry) and renews the lease while it runs; a lease that
 expires, or whose owner's process is gone, is taken again; after :data:`MAX_ATTEMPTS` grader
 failures the job ends in ``error``. A version has at most one running job at a time, so two
-commands never grade one version at once.
+commands never grade one version at once: the claims below never start a second one, and the
+schema refuses it (migration 4's unique index on the running jobs' ``version_id``).
+
+Who takes what:
+
+- the course server's workers :meth:`JobRecords.claim` the oldest queued job whose version
+  nobody is grading, after putting back the jobs of leases that expired or whose process is
+  gone (so a ``kill -9`` of any grader frees its versions at the next claim, not at the next
+  ``serve``);
+- ``grade`` (and a test recording a result) takes a given version with
+  :meth:`JobRecords.claim_version`: its queued job, else a dead grader's job taken over, else
+  a new job; but never while another live process grades it (the claim says so, and which
+  job), and not at all when a result of it was stored after the mark the caller names (that
+  grading answers the caller);
+- a regrade asks for a job with :meth:`JobRecords.enqueue` (the version's queued one, when it
+  has one).
 """
 
 from __future__ import annotations
@@ -37,6 +52,18 @@ class Job:
 
 
 @dataclass(frozen=True)
+class VersionClaim:
+    """What :meth:`JobRecords.claim_version` found: exactly one field is set."""
+
+    #: The job now leased to the caller: grade it, then :meth:`~JobRecords.complete` it.
+    job: Job | None = None
+    #: Another live process's running job of the version: wait for it and ask again.
+    busy: Job | None = None
+    #: A result of the version stored after the caller's mark: that grading is the answer.
+    result: StoredResult | None = None
+
+
+@dataclass(frozen=True)
 class StoredResult:
     """A finished grading of one version (``result``: the :class:`Result` JSON)."""
 
@@ -58,38 +85,94 @@ class JobRecords:
 
     # ------------------------------------------------------------------ jobs
     def enqueue(self, version_id: int) -> int:
-        """A new job for ``version_id`` (a regrade); its id."""
+        """A job to grade ``version_id`` again (a regrade); its id. A version that already has a
+        queued job keeps that one (one grading to come covers both asks); one being graded
+        gets a new queued job, taken when that grading is over."""
         with self.transaction() as db:
+            row = db.execute("SELECT id FROM jobs WHERE version_id = ? AND state = 'queued' "
+                             "ORDER BY id LIMIT 1", (version_id,)).fetchone()
+            if row is not None:
+                return int(row["id"])
             return db.execute("INSERT INTO jobs (version_id, state, created_at) VALUES "
                               "(?, 'queued', ?)", (version_id, now_iso())).lastrowid
 
     def claim(self, owner: str, *, version_id: int | None = None,
               lease: float = LEASE_SECONDS) -> Job | None:
-        """Lease the oldest queued job (or an expired lease), or the given version's queued job
-        (creating one when it has none: a command-line ``grade``); None when none is ready."""
+        """Lease the oldest queued job whose version nobody grades now; None when none is
+        ready. Jobs whose lease expired or whose owner's process is gone are put back first
+        (queued again, or ``error`` after :data:`MAX_ATTEMPTS`), so they are taken here too.
+
+        With ``version_id``: :meth:`claim_version`'s job (None while another process grades
+        that version)."""
+        if version_id is not None:
+            return self.claim_version(owner, version_id, lease=lease).job
         now = time.time()
         with self.transaction() as db:
-            if version_id is None:
-                row = db.execute("SELECT * FROM jobs WHERE state = 'queued' OR (state = "
-                                 "'running' AND lease_until < ?) ORDER BY id LIMIT 1",
-                                 (now,)).fetchone()
-            else:
-                row = db.execute("SELECT * FROM jobs WHERE version_id = ? AND state = "
-                                 "'queued' ORDER BY id LIMIT 1", (version_id,)).fetchone()
+            _put_back_stale(db, now)
+            while True:
+                # The partial index of the running jobs answers NOT EXISTS per candidate.
+                row = db.execute("SELECT * FROM jobs AS j WHERE j.state = 'queued' AND NOT "
+                                 "EXISTS (SELECT 1 FROM jobs AS r WHERE r.version_id = "
+                                 "j.version_id AND r.state = 'running') ORDER BY j.id LIMIT 1"
+                                 ).fetchone()
                 if row is None:
-                    jid = db.execute("INSERT INTO jobs (version_id, state, created_at) VALUES "
-                                     "(?, 'queued', ?)", (version_id, now_iso())).lastrowid
-                    row = db.execute("SELECT * FROM jobs WHERE id = ?", (jid,)).fetchone()
-            if row is None:
-                return None
-            if version_id is None and row["attempts"] >= MAX_ATTEMPTS:
-                _fail(db, row["id"], gave_up(row["error"]))
-                return None
-            db.execute("UPDATE jobs SET state = 'running', attempts = attempts + 1, "
-                       "lease_owner = ?, lease_until = ? WHERE id = ?",
-                       (owner, now + lease, row["id"]))
-            row = db.execute("SELECT * FROM jobs WHERE id = ?", (row["id"],)).fetchone()
-        return _job(row)
+                    return None
+                if row["attempts"] < MAX_ATTEMPTS:
+                    break
+                _fail(db, row["id"], gave_up(row["error"]))  # and look at the next one
+            return _lease(db, row["id"], owner, now + lease)
+
+    def claim_version(self, owner: str, version_id: int, *, lease: float = LEASE_SECONDS,
+                      graded_after: int | None = None) -> VersionClaim:
+        """Lease a job of ``version_id`` for ``owner`` (a command-line ``grade``), in one
+        transaction, in this order:
+
+        1. a result of the version stored after result id ``graded_after`` (see
+           :meth:`last_result_id`): nothing is leased, that result is the answer;
+        2. a job of it another live process is running (its lease not expired, its process
+           alive, or on another host): nothing is leased, that job is ``busy``;
+        3. a running job whose grader is gone or whose lease expired: taken over (the same
+           job, one more attempt), so the version is graded once, by the caller;
+        4. its oldest queued job (a hand-in the server has not taken yet);
+        5. a new job (a version graded before, graded again: what ``grade`` is for).
+
+        Parameters
+        ----------
+        owner : str
+            The caller's lease owner (:func:`owner_name`).
+        version_id : int
+            The version to grade.
+        lease : float
+            Seconds the lease lasts unless renewed (:meth:`renew`).
+        graded_after : int, optional
+            A result id: a later result of the version is taken as the caller's answer.
+
+        Returns
+        -------
+        VersionClaim
+            Exactly one of ``job`` (leased to the caller), ``busy``, ``result``.
+        """
+        now = time.time()
+        with self.transaction() as db:
+            if graded_after is not None:
+                done = db.execute("SELECT * FROM results WHERE version_id = ? AND id > ? "
+                                  "ORDER BY id DESC LIMIT 1",
+                                  (version_id, graded_after)).fetchone()
+                if done is not None:
+                    return VersionClaim(result=_result(done))
+            running = db.execute("SELECT * FROM jobs WHERE version_id = ? AND state = "
+                                 "'running'", (version_id,)).fetchone()
+            if running is not None and _held(running, now):
+                return VersionClaim(busy=_job(running))
+            if running is not None:
+                jid = running["id"]
+            else:
+                queued = db.execute("SELECT id FROM jobs WHERE version_id = ? AND state = "
+                                    "'queued' ORDER BY id LIMIT 1", (version_id,)).fetchone()
+                jid = queued["id"] if queued is not None else db.execute(
+                    "INSERT INTO jobs (version_id, state, created_at) VALUES (?, 'queued', ?)",
+                    (version_id, now_iso())).lastrowid
+            return VersionClaim(job=_lease(db, jid, owner, now + lease))
 
     def renew(self, job_id: int, owner: str, lease: float = LEASE_SECONDS) -> bool:
         """Extend a lease still held by ``owner``; False when it was taken from them."""
@@ -115,22 +198,10 @@ class JobRecords:
                            (undo, error or row["error"], job_id))
 
     def requeue_stale(self) -> int:
-        """Jobs left ``running`` by a process that is gone (a ``kill -9``): queued again, or
-        ``error`` after :data:`MAX_ATTEMPTS`."""
+        """Jobs left ``running`` by a process that is gone (a ``kill -9``), or whose lease
+        expired: queued again, or ``error`` after :data:`MAX_ATTEMPTS`; how many."""
         with self.transaction() as db:
-            rows = db.execute("SELECT * FROM jobs WHERE state = 'running'").fetchall()
-            n = 0
-            for row in rows:
-                if owner_alive(row["lease_owner"]):
-                    continue
-                why = "the grader stopped while grading this version"
-                if row["attempts"] >= MAX_ATTEMPTS:
-                    _fail(db, row["id"], gave_up(why))
-                else:
-                    db.execute("UPDATE jobs SET state = 'queued', lease_owner = NULL, "
-                               "lease_until = NULL, error = ? WHERE id = ?", (why, row["id"]))
-                n += 1
-            return n
+            return _put_back_stale(db, time.time())
 
     def complete(self, job_id: int, owner: str, result: dict[str, Any], *, recorded: bool,
                  late_by: float | None, penalty: float | None, feedback: str = "") -> bool:
@@ -177,6 +248,11 @@ class JobRecords:
         return {r["state"]: int(r["n"]) for r in rows}
 
     # ------------------------------------------------------------------ results
+    def last_result_id(self) -> int:
+        """The id of the latest stored result (0 before any): a mark that
+        :meth:`claim_version` compares later results with."""
+        return int(self._rows("SELECT COALESCE(MAX(id), 0) AS n FROM results")[0]["n"])
+
     def result(self, version_id: int) -> StoredResult | None:
         """The latest result of a version, or None."""
         rows = self._rows("SELECT * FROM results WHERE version_id = ? ORDER BY id DESC "
@@ -207,6 +283,38 @@ class JobRecords:
         if job is not None and job.state == "error":
             return "error"
         return "superseded"
+
+
+def _held(row: Row, now: float) -> bool:
+    """Whether a running job's lease still holds: not expired, and its process may run."""
+    return (row["lease_until"] or 0.0) >= now and owner_alive(row["lease_owner"])
+
+
+def _lease(db: Connection, job_id: int, owner: str, until: float) -> Job:
+    """Job ``job_id`` running under ``owner``'s lease until ``until``, one more attempt."""
+    db.execute("UPDATE jobs SET state = 'running', attempts = attempts + 1, lease_owner = ?, "
+               "lease_until = ? WHERE id = ?", (owner, until, job_id))
+    return _job(db.execute("SELECT * FROM jobs WHERE id = ?", (job_id,)).fetchone())
+
+
+def _put_back_stale(db: Connection, now: float) -> int:
+    """Running jobs whose lease no longer holds (:func:`_held`): queued again, or ``error``
+    after :data:`MAX_ATTEMPTS` attempts; how many."""
+    n = 0
+    for row in db.execute("SELECT * FROM jobs WHERE state = 'running'").fetchall():
+        if _held(row, now):
+            continue
+        if owner_alive(row["lease_owner"]):
+            why = "the grader stopped renewing its lease while grading this version"
+        else:
+            why = "the grader stopped while grading this version"
+        if row["attempts"] >= MAX_ATTEMPTS:
+            _fail(db, row["id"], gave_up(why))
+        else:
+            db.execute("UPDATE jobs SET state = 'queued', lease_owner = NULL, lease_until = "
+                       "NULL, error = ? WHERE id = ?", (why, row["id"]))
+        n += 1
+    return n
 
 
 def _fail(db: Connection, job_id: int, why: str) -> None:

@@ -13,7 +13,8 @@ The tables (what each row means):
 - ``versions``: every notebook handed in (web, API, ``collect``), content-addressed on disk
   (``submitted/<student>/<A>/versions/<sha256>.ipynb``), with the time that counts
   (``submitted_at``), where that time came from, and the store's clock when it arrived.
-- ``jobs``: a version to grade, leased by one worker at a time (owner, expiry).
+- ``jobs``: a version to grade, leased by one worker at a time (owner, expiry); at most one
+  running job per version (a unique index, migration 4).
 - ``results``: one row per finished job, tied to the version it graded.
 - ``releases``: when each student's variant was released (a hand-in may not predate it).
 - ``dropped``: versions the instructor moved aside (``drop-version``).
@@ -204,6 +205,21 @@ CREATE TABLE IF NOT EXISTS lti_scores (
 )
 """
 
+#: Where a course holds several running jobs of one version (two commands grading it at once,
+#: the bug migration 4 ends), the one whose lease was renewed last (then the newest) keeps
+#: running and the others are superseded: a grader still holding one finds its lease gone and
+#: stores nothing, and the version keeps the kept job's result. Then the schema refuses a
+#: second running job of a version.
+_ONE_RUNNING_JOB = """
+UPDATE jobs SET state = 'superseded', finished_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now'),
+    lease_owner = NULL, lease_until = NULL, error = 'another job of this version was running'
+WHERE state = 'running' AND EXISTS (
+    SELECT 1 FROM jobs AS kept WHERE kept.version_id = jobs.version_id
+    AND kept.state = 'running' AND (COALESCE(kept.lease_until, 0) > COALESCE(jobs.lease_until, 0)
+    OR (COALESCE(kept.lease_until, 0) = COALESCE(jobs.lease_until, 0) AND kept.id > jobs.id)));
+CREATE UNIQUE INDEX IF NOT EXISTS jobs_one_running ON jobs (version_id) WHERE state = 'running'
+"""
+
 #: Text columns holding instants, per table: migration 2 brings them to one form.
 TIME_COLUMNS = {
     "versions": ("submitted_at", "received_at"),
@@ -247,6 +263,10 @@ MIGRATIONS: tuple[Migration, ...] = (
               _split(_COURSE_TABLES) + _split(_LTI_TABLES)),
     Migration(2, "every stored instant in one form: UTC to the second with Z", (),
               after=_one_time_form),
+    # Numbered 4, not 3: migration 3 was another branch's when this was written. It needs
+    # nothing of 3 (the jobs table is migration 1's), so either order of the two is the same.
+    Migration(4, "at most one running job per version: two graders never grade one version at "
+                 "once (the schema refuses a second)", _split(_ONE_RUNNING_JOB)),
 )
 
 #: The schema this code writes: a course with a higher ``user_version`` is refused.
