@@ -18,11 +18,13 @@ from __future__ import annotations
 import base64
 import hashlib
 import json
+import logging
 import os
+import threading
 import time
 import warnings
 from collections.abc import Callable, Iterable
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
@@ -42,12 +44,14 @@ from .settings import (
     MAX_SUBMISSION_BYTES,
     MAX_TRACEBACK_CHARS,
 )
+from .store import LEASE_SECONDS, Store, Version, VersionClaim, file_lock, owner_name
 from .store import Job as StoreJob
-from .store import Version, file_lock, owner_name
 
-#: Lease of a command-line ``grade`` on its versions' jobs: the whole batch (a process that
-#: dies leaves them to :meth:`Store.requeue_stale`).
-CLI_LEASE_SECONDS = 6 * 3600.0
+log = logging.getLogger("autograder.grading")
+
+#: Seconds between two looks at the versions another process is grading (``grade`` waits for
+#: their results): a claim is one short transaction, and a grading takes about a second.
+WAIT_POLL_SECONDS = 0.25
 #: The first bytes of every PNG file.
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 #: Export names of the figures: ``__figure:<answer cell grade id>``.
@@ -379,6 +383,55 @@ def _finish(course: Course, assignment: str, job: Job, run: RunResult | None, ow
     return result
 
 
+class Leases:
+    """The jobs this process leased for one ``grade`` batch, renewed from a heartbeat thread
+    every quarter of :data:`~autograder.store.LEASE_SECONDS` while the batch runs; on leaving,
+    those never completed (an exception, a Ctrl-C) are given back to the queue, so no version
+    waits for a lease of a batch that is over."""
+
+    def __init__(self, store: Store, owner: str, every: float = LEASE_SECONDS / 4) -> None:
+        self.store, self.owner, self.every = store, owner, every
+        self._held: set[int] = set()
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._beat = threading.Thread(target=self._renew, name="grade-leases", daemon=True)
+
+    def __enter__(self) -> Leases:
+        self._beat.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._beat.join()
+        with self._lock:
+            left, self._held = sorted(self._held), set()
+        for job_id in left:  # not completed: queued again, no attempt counted
+            self.store.release_job(job_id, self.owner)
+
+    def hold(self, job_id: int) -> None:
+        with self._lock:
+            self._held.add(job_id)
+
+    def done(self, job_id: int) -> None:
+        with self._lock:
+            self._held.discard(job_id)
+
+    def _renew(self) -> None:
+        while not self._stop.wait(self.every):
+            with self._lock:
+                held = sorted(self._held)
+            for job_id in held:
+                if self.store.renew(job_id, self.owner):
+                    continue
+                self.done(job_id)
+                job = self.store.job(job_id)
+                if job is not None and (job.state, job.lease_owner) != ("done", self.owner):
+                    # Taken over (this process stalled past its lease): that grader's result
+                    # counts, and this one's complete() stores nothing. (A job this batch
+                    # completed since the snapshot is no news.)
+                    log.warning("the lease of job %s was taken by another grader", job_id)
+
+
 def grade(
     course: Course,
     assignment: str,
@@ -391,14 +444,34 @@ def grade(
 ) -> list[Result]:
     """Grade the latest versions of ``students`` (default: all who handed in) and record them.
 
-    Each version is a job of the store, leased by this process (the course server's workers
-    use :func:`run_leased` and :func:`finish_leased` instead). ``jobs`` kernels run at once
-    (default: the machine's cores). Returns the results in student order. Raises
-    :class:`SandboxUnavailable` before anything runs when ``sandbox`` is asked for and
-    bubblewrap does not work. Nothing one submission does stops the batch.
+    Each version is a job of the store's one queue, leased (:meth:`Store.claim_version`) by a
+    pool thread just before its kernel starts and renewed by :class:`Leases` until it is
+    recorded, so ``grade`` and the course server's workers share the queue while both run:
+
+    - a version whose job is queued (the server has not taken it) is graded here, as that
+      job;
+    - a version graded before this call is graded again, as a new job (that is what ``grade``
+      is for, e.g. after a deadline or the checks changed);
+    - a version another live process is grading (``serve``'s workers, another ``grade``) is
+      not graded a second time at once: this call waits for that grading and reports its
+      result, so the answer is complete and true (every version listed has a result stored
+      after this call began) and the store holds one result per grading. Waiting rather than
+      saying "being graded by the course server" keeps ``grade``'s promise: when it returns,
+      each version has been graded since it was typed. Should that grader die (a ``kill -9``)
+      its job is taken over here and graded once. The other process grades with the code it
+      loaded: after changing an exercise's checks, restart ``serve`` too;
+    - likewise a result stored by another process after this call began (the server took the
+      queued job first) is that version's answer, not graded again.
+
+    ``jobs`` kernels run at once (default: the machine's cores). Returns the results in
+    student order. Raises :class:`SandboxUnavailable` before anything runs when ``sandbox``
+    is asked for and bubblewrap does not work. Nothing one submission does stops the batch.
     """
     from .nbgrader_ext import batch_gradebook
 
+    store = course.store
+    # The mark of "graded since this call began": results stored after it answer this call.
+    since = store.last_result_id()
     registry.get(assignment)
     if sandbox:
         require_sandbox()
@@ -407,42 +480,90 @@ def grade(
     names = sorted(set(students)) if students is not None else submitted_students(course,
                                                                                    assignment)
     prepared, results = _prepare_all(course, assignment, [(s, None) for s in names])
-    for job in prepared:  # a command-line grade is a job of the store like any other
-        if job.version is not None:
-            job.lease = course.store.claim(owner, version_id=job.version.id,
-                                           lease=CLI_LEASE_SECONDS)
+    leases = Leases(store, owner)
+
+    def take(job: Job) -> VersionClaim:
+        """The version's claim (any thread); a leased job is held until it is recorded."""
+        claim = store.claim_version(owner, job.version.id, graded_after=since)
+        if claim.job is not None:
+            job.lease = claim.job
+            leases.hold(claim.job.id)
+        return claim
+
+    def run(job: Job) -> RunResult:
+        return run_notebook(notebooks.for_execution(job.rebuilt), exports=job.exports,
+                            limits=limits or Limits(), sandbox=sandbox)
+
+    def take_and_run(job: Job) -> tuple[VersionClaim, RunResult | None]:
+        claim = take(job)
+        return claim, (run(job) if claim.job is not None else None)
 
     def finish(job: Job, run: RunResult | None) -> None:
         results[job.student] = _finish(course, assignment, job, run, owner)
+        if job.lease is not None:
+            leases.done(job.lease.id)
         if progress and job.status != Status.NOT_SUBMITTED:
             progress(1)
 
-    runnable = [j for j in prepared if j.plan is not None]
+    def conclude(job: Job, claim: VersionClaim, ran: RunResult | None) -> None:
+        """Record what was graded here, take another grader's result, or wait for it."""
+        if claim.busy is not None:
+            waiting.append(job)
+        elif claim.result is not None:
+            results[job.student] = Result.from_json(claim.result.result)
+            if progress:
+                progress(1)
+        else:
+            finish(job, ran)
+
+    waiting: list[Job] = []  # versions another live process is grading now
     workers = max(1, jobs or os.cpu_count() or 1)
     # One Gradebook session records the whole batch (see nbgrader_ext); recording runs in this
     # thread while the pool's kernels run, one submission at a time, so the gradebook has a
-    # single writer in this process (and the gradebook lock keeps other processes out).
-    with batch_gradebook(course.db_url), \
+    # single writer in this process (and the gradebook lock keeps other processes out). The
+    # pool is left before the leases, so no thread claims a job after they are given back.
+    with leases, batch_gradebook(course.db_url), \
             ThreadPoolExecutor(max_workers=workers, thread_name_prefix="grade") as pool:
-        futures = {pool.submit(run_notebook, notebooks.for_execution(j.rebuilt),
-                               exports=j.exports, limits=limits or Limits(), sandbox=sandbox): j
-                   for j in runnable}
+        pending: dict[Future, Job] = {pool.submit(take_and_run, j): j
+                                      for j in prepared if j.plan is not None}
+
+        def claimed_here(job: Job) -> None:
+            """A claim made in this thread: its run goes to the pool, the rest is settled."""
+            claim = take(job)
+            if claim.job is not None and job.plan is not None:
+                pending[pool.submit(lambda: (claim, run(job)))] = job
+            else:
+                conclude(job, claim, None)
+
         for job in prepared:
-            if job.plan is None:
+            if job.plan is None and job.version is not None:  # stored as its error, no kernel
+                claimed_here(job)
+            elif job.plan is None:  # nothing handed in: nothing to claim
                 finish(job, None)
-        for future in as_completed(futures):
-            job = futures[future]
-            try:
-                run = future.result()
-            except SandboxUnavailable:
-                for f in futures:
-                    f.cancel()
-                raise
-            except Exception as exc:  # noqa: BLE001 - one submission never stops the batch
-                job.status, job.message = Status.ERROR, (
-                    f"grader error: {type(exc).__name__}: {exc}")
-                run = None
-            finish(job, run)
+        try:
+            while pending or waiting:
+                done, _ = wait(pending, timeout=WAIT_POLL_SECONDS if waiting else None,
+                               return_when=FIRST_COMPLETED)
+                for future in done:
+                    job = pending.pop(future)
+                    try:
+                        claim, ran = future.result()
+                    except SandboxUnavailable:
+                        raise
+                    except Exception as exc:  # noqa: BLE001 - one submission never stops it
+                        job.status, job.message = Status.ERROR, (
+                            f"grader error: {type(exc).__name__}: {exc}")
+                        finish(job, None)  # stored as this error when its lease was taken
+                        continue
+                    conclude(job, claim, ran)
+                if waiting and not done:  # the poll's timeout: ask again for each waited one
+                    again, waiting[:] = list(waiting), []
+                    for job in again:
+                        claimed_here(job)
+        except BaseException:
+            for f in pending:  # nothing more starts; the leases taken go back to the queue
+                f.cancel()
+            raise
     return [results[s] for s in names]
 
 

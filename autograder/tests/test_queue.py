@@ -6,6 +6,10 @@ migration 4 on a course of schema 2. Each rule is tested on both sides of its ed
 Owners are lease owners as :func:`autograder.store.owner_name` writes them
 (``host:pid:start``): this process, a live process of this host (the test's parent, which
 outlives the test) and a dead one (a child reaped before it is named).
+
+The last test (``grade`` beside a grader it must wait for) grades nothing itself: the
+version it is asked for is another process's to grade, so no kernel starts; the release it
+needs makes it slow. ``server/tests/test_queue_serve.py`` runs ``grade`` beside ``serve``.
 """
 
 from __future__ import annotations
@@ -13,11 +17,18 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
+import time
 from datetime import UTC, datetime
 
 import pytest
 
+from autograder import grading
+from autograder.course import Course
+from autograder.results import Result, Status
+from autograder.server.tests.live import wait_until
 from autograder.store import (
+    LEASE_SECONDS,
     SCHEMA_VERSION,
     DatabaseError,
     Store,
@@ -25,6 +36,9 @@ from autograder.store import (
     owner_name,
 )
 from autograder.store.migrations import MIGRATIONS
+
+from .conftest import submit
+from .fixtures.engine import HONEST, NAME
 
 HOST = os.uname().nodename
 ME = owner_name()
@@ -190,6 +204,24 @@ def test_renewal_extends_only_the_owners_lease(tmp_path):
     assert not store.renew(job.id, ME)  # a finished job has no lease to renew
 
 
+def test_grades_heartbeat_renews_its_leases_and_gives_back_what_it_did_not_finish(tmp_path):
+    store, (vid, other) = _store(tmp_path, 2)
+    short = store.claim_version(ME, vid, lease=2.0).job
+    finished = store.claim_version(ME, other, lease=2.0).job
+    with grading.Leases(store, ME, every=0.05) as leases:
+        leases.hold(short.id)
+        leases.hold(finished.id)
+        # A 2 s lease renewed for LEASE_SECONDS (120 s) by the heartbeat alone.
+        wait_until("the heartbeat renewed the lease", lambda: _lease_until(
+            store, short.id) > time.time() + LEASE_SECONDS / 2, 30)
+        assert _result(store, finished.id, ME)
+        leases.done(finished.id)
+    # Left without being recorded (an exception in the batch): back in the queue, no attempt
+    # spent; the recorded one stays done.
+    assert _jobs(store, vid) == [("queued", None, 0)]
+    assert _jobs(store, other) == [("done", ME, 1)]
+
+
 # ---------------------------------------------------------------------- the schema
 def test_the_schema_refuses_a_second_running_job_of_a_version(tmp_path):
     store, (vid, other) = _store(tmp_path, 2)
@@ -229,3 +261,47 @@ def test_migration_4_on_a_course_of_schema_2_keeps_one_running_job_per_version(
     assert store.job(alone).state == "running"
     with pytest.raises(DatabaseError, match="UNIQUE"), store.transaction() as db:
         db.execute("UPDATE jobs SET state = 'running' WHERE id = ?", (first.id,))
+
+
+# ---------------------------------------------------------------------- grade, waiting
+@pytest.mark.slow  # a release and nbgrader's master copy: seconds, though no kernel starts
+def test_grade_waits_for_the_grading_another_process_runs_and_reports_it(planar, tmp_path,
+                                                                          monkeypatch):
+    """``grade`` asked for a version that another live process is grading neither grades it
+    nor returns before that grading is stored: its answer is that result."""
+    course = Course(tmp_path / "course")
+    course.release(NAME, ["s1"])
+    submit(course, NAME, "s1", HONEST)
+    store = course.store
+    vid = store.current(NAME, "s1").id
+    theirs = store.claim(ALIVE)
+    busy = threading.Event()  # set once grade has been told the version is busy (twice)
+    seen: list[str] = []
+    claim_version = store.claim_version
+
+    def spy(*args, **kwargs):
+        claim = claim_version(*args, **kwargs)
+        seen.append("busy" if claim.busy else "job" if claim.job else "result")
+        if seen.count("busy") >= 2:  # it asked again: it waits rather than gives up
+            busy.set()
+        return claim
+
+    monkeypatch.setattr(store, "claim_version", spy)
+    out: list = []
+    worker = threading.Thread(target=lambda: out.append(grading.grade(
+        course, NAME, ["s1"], jobs=1, sandbox=False)))
+    worker.start()
+    try:
+        assert busy.wait(60), seen
+        assert worker.is_alive() and out == []
+        made = Result(NAME, "s1", Status.GRADED, "by the other process", sha256="x")
+        assert store.complete(theirs.id, ALIVE, made.to_json(), recorded=True,
+                              late_by=None, penalty=None)
+    finally:
+        worker.join(60)
+    assert not worker.is_alive()
+    (answer,) = out[0]
+    assert (answer.student, answer.message) == ("s1", "by the other process")
+    assert seen[-1] == "result" and "job" not in seen
+    assert _jobs(store, vid) == [("done", ALIVE, 1)]  # no job of grade's own
+    assert len(store.inspect("SELECT id FROM results")) == 1
