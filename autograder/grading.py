@@ -432,6 +432,116 @@ class Leases:
                     log.warning("the lease of job %s was taken by another grader", job_id)
 
 
+class _Batch:
+    """One :func:`grade` batch: its versions' claims on the store's queue, the kernel pool,
+    and the recording in the calling thread; ``results`` fills in by student."""
+
+    def __init__(self, course: Course, assignment: str, since: int,
+                 results: dict[str, Result], *, sandbox: bool, limits: Limits | None,
+                 progress: Callable[[int], Any] | None) -> None:
+        self.course, self.assignment, self.since = course, assignment, since
+        self.results, self.sandbox, self.limits = results, sandbox, limits or Limits()
+        self.progress = progress
+        self.owner = owner_name()
+        self.leases = Leases(course.store, self.owner)
+        self.waiting: list[Job] = []  # versions another live process is grading now
+        self.pending: dict[Future, Job] = {}
+        self.pool: ThreadPoolExecutor | None = None
+
+    def take(self, job: Job) -> VersionClaim:
+        """The version's claim (any thread); a leased job is held until it is recorded."""
+        claim = self.course.store.claim_version(self.owner, job.version.id,
+                                                graded_after=self.since)
+        if claim.job is not None:
+            job.lease = claim.job
+            self.leases.hold(claim.job.id)
+        return claim
+
+    def kernel(self, job: Job) -> RunResult:
+        return run_notebook(notebooks.for_execution(job.rebuilt), exports=job.exports,
+                            limits=self.limits, sandbox=self.sandbox)
+
+    def take_and_run(self, job: Job) -> tuple[VersionClaim, RunResult | None]:
+        """A pool thread's task: claim the version just before its kernel, then run it."""
+        claim = self.take(job)
+        return claim, (self.kernel(job) if claim.job is not None else None)
+
+    def finish(self, job: Job, run: RunResult | None) -> None:
+        self.results[job.student] = _finish(self.course, self.assignment, job, run, self.owner)
+        if job.lease is not None:
+            self.leases.done(job.lease.id)
+        if self.progress and job.status != Status.NOT_SUBMITTED:
+            self.progress(1)
+
+    def conclude(self, job: Job, claim: VersionClaim, ran: RunResult | None) -> None:
+        """Record what was graded here, take another grader's result, or wait for it."""
+        if claim.busy is not None:
+            self.waiting.append(job)
+        elif claim.result is not None:
+            self.results[job.student] = Result.from_json(claim.result.result)
+            if self.progress:
+                self.progress(1)
+        else:
+            self.finish(job, ran)
+
+    def claim_here(self, job: Job) -> None:
+        """A claim made in this thread: its run goes to the pool, the rest is concluded."""
+        claim = self.take(job)
+        if claim.job is not None and job.plan is not None:
+            self.pending[self.pool.submit(lambda: (claim, self.kernel(job)))] = job
+        else:
+            self.conclude(job, claim, None)
+
+    def run(self, prepared: list[Job], workers: int) -> None:
+        """Grade ``prepared`` with ``workers`` kernels at once."""
+        from .nbgrader_ext import batch_gradebook
+
+        # One Gradebook session records the whole batch (see nbgrader_ext); recording runs
+        # in this thread while the pool's kernels run, one submission at a time, so the
+        # gradebook has a single writer in this process (and the gradebook lock keeps other
+        # processes out). The pool is left before the leases, so no thread claims a job
+        # after they are given back.
+        with self.leases, batch_gradebook(self.course.db_url), \
+                ThreadPoolExecutor(max_workers=workers, thread_name_prefix="grade") as pool:
+            self.pool = pool
+            self.pending.update({pool.submit(self.take_and_run, j): j
+                                 for j in prepared if j.plan is not None})
+            try:
+                for job in prepared:
+                    if job.plan is None and job.version is not None:  # its error, no kernel
+                        self.claim_here(job)
+                    elif job.plan is None:  # nothing handed in: nothing to claim
+                        self.finish(job, None)
+                while self.pending or self.waiting:
+                    self._step()
+            except BaseException:
+                for f in self.pending:  # nothing more starts; leases go back to the queue
+                    f.cancel()
+                raise
+
+    def _step(self) -> None:
+        """Record the runs that are over; on a poll's timeout, ask again for the versions
+        another process was grading."""
+        done, _ = wait(self.pending, timeout=WAIT_POLL_SECONDS if self.waiting else None,
+                       return_when=FIRST_COMPLETED)
+        for future in done:
+            job = self.pending.pop(future)
+            try:
+                claim, ran = future.result()
+            except SandboxUnavailable:
+                raise
+            except Exception as exc:  # noqa: BLE001 - one submission never stops the batch
+                job.status, job.message = Status.ERROR, (
+                    f"grader error: {type(exc).__name__}: {exc}")
+                self.finish(job, None)  # stored as this error when its lease was taken
+                continue
+            self.conclude(job, claim, ran)
+        if self.waiting and not done:
+            again, self.waiting = self.waiting, []
+            for job in again:
+                self.claim_here(job)
+
+
 def grade(
     course: Course,
     assignment: str,
@@ -467,8 +577,6 @@ def grade(
     student order. Raises :class:`SandboxUnavailable` before anything runs when ``sandbox``
     is asked for and bubblewrap does not work. Nothing one submission does stops the batch.
     """
-    from .nbgrader_ext import batch_gradebook
-
     store = course.store
     # The mark of "graded since this call began": results stored after it answer this call.
     since = store.last_result_id()
@@ -476,94 +584,12 @@ def grade(
     if sandbox:
         require_sandbox()
     course.ensure_master(assignment)
-    owner = owner_name()
     names = sorted(set(students)) if students is not None else submitted_students(course,
                                                                                    assignment)
     prepared, results = _prepare_all(course, assignment, [(s, None) for s in names])
-    leases = Leases(store, owner)
-
-    def take(job: Job) -> VersionClaim:
-        """The version's claim (any thread); a leased job is held until it is recorded."""
-        claim = store.claim_version(owner, job.version.id, graded_after=since)
-        if claim.job is not None:
-            job.lease = claim.job
-            leases.hold(claim.job.id)
-        return claim
-
-    def run(job: Job) -> RunResult:
-        return run_notebook(notebooks.for_execution(job.rebuilt), exports=job.exports,
-                            limits=limits or Limits(), sandbox=sandbox)
-
-    def take_and_run(job: Job) -> tuple[VersionClaim, RunResult | None]:
-        claim = take(job)
-        return claim, (run(job) if claim.job is not None else None)
-
-    def finish(job: Job, run: RunResult | None) -> None:
-        results[job.student] = _finish(course, assignment, job, run, owner)
-        if job.lease is not None:
-            leases.done(job.lease.id)
-        if progress and job.status != Status.NOT_SUBMITTED:
-            progress(1)
-
-    def conclude(job: Job, claim: VersionClaim, ran: RunResult | None) -> None:
-        """Record what was graded here, take another grader's result, or wait for it."""
-        if claim.busy is not None:
-            waiting.append(job)
-        elif claim.result is not None:
-            results[job.student] = Result.from_json(claim.result.result)
-            if progress:
-                progress(1)
-        else:
-            finish(job, ran)
-
-    waiting: list[Job] = []  # versions another live process is grading now
-    workers = max(1, jobs or os.cpu_count() or 1)
-    # One Gradebook session records the whole batch (see nbgrader_ext); recording runs in this
-    # thread while the pool's kernels run, one submission at a time, so the gradebook has a
-    # single writer in this process (and the gradebook lock keeps other processes out). The
-    # pool is left before the leases, so no thread claims a job after they are given back.
-    with leases, batch_gradebook(course.db_url), \
-            ThreadPoolExecutor(max_workers=workers, thread_name_prefix="grade") as pool:
-        pending: dict[Future, Job] = {pool.submit(take_and_run, j): j
-                                      for j in prepared if j.plan is not None}
-
-        def claimed_here(job: Job) -> None:
-            """A claim made in this thread: its run goes to the pool, the rest is settled."""
-            claim = take(job)
-            if claim.job is not None and job.plan is not None:
-                pending[pool.submit(lambda: (claim, run(job)))] = job
-            else:
-                conclude(job, claim, None)
-
-        for job in prepared:
-            if job.plan is None and job.version is not None:  # stored as its error, no kernel
-                claimed_here(job)
-            elif job.plan is None:  # nothing handed in: nothing to claim
-                finish(job, None)
-        try:
-            while pending or waiting:
-                done, _ = wait(pending, timeout=WAIT_POLL_SECONDS if waiting else None,
-                               return_when=FIRST_COMPLETED)
-                for future in done:
-                    job = pending.pop(future)
-                    try:
-                        claim, ran = future.result()
-                    except SandboxUnavailable:
-                        raise
-                    except Exception as exc:  # noqa: BLE001 - one submission never stops it
-                        job.status, job.message = Status.ERROR, (
-                            f"grader error: {type(exc).__name__}: {exc}")
-                        finish(job, None)  # stored as this error when its lease was taken
-                        continue
-                    conclude(job, claim, ran)
-                if waiting and not done:  # the poll's timeout: ask again for each waited one
-                    again, waiting[:] = list(waiting), []
-                    for job in again:
-                        claimed_here(job)
-        except BaseException:
-            for f in pending:  # nothing more starts; the leases taken go back to the queue
-                f.cancel()
-            raise
+    batch = _Batch(course, assignment, since, results, sandbox=sandbox, limits=limits,
+                   progress=progress)
+    batch.run(prepared, max(1, jobs or os.cpu_count() or 1))
     return [results[s] for s in names]
 
 
