@@ -11,7 +11,7 @@ What is asserted: each version has exactly one job and exactly one result (so no
 it twice, at once or one after the other), ``grade`` printed every version with full marks
 (those ``serve`` graded too), and each grader graded at least one. With ``kill -9`` of
 ``serve`` mid-job: the jobs it was running are taken over by ``grade`` (attempt 2) and
-graded once.
+graded once; and the same with ``grade`` killed, ``serve`` surviving.
 """
 
 from __future__ import annotations
@@ -128,7 +128,12 @@ def test_grade_beside_serve_grades_each_of_50_versions_once(planar, tmp_path):  
     assert [r["attempts"] for r in attempts] == [1]  # no job was given back or taken over
 
 
-def test_kill_9_of_serve_mid_job_grade_takes_its_jobs_over_once(planar, tmp_path):  # noqa: F811
+@pytest.mark.parametrize("victim", ["serve", "grade"])
+def test_kill_9_mid_job_and_the_other_takes_the_jobs_over_once(planar, tmp_path,  # noqa: F811
+                                                                victim):
+    """``kill -9`` of ``serve`` (or of ``grade``) while both hold leases and neither has
+    stored anything: the survivor takes the dead one's running jobs at once (not when their
+    leases would expire), and every version is graded once."""
     count = 12
     course = _course(tmp_path / "course", count)
     store = course.store
@@ -137,35 +142,45 @@ def test_kill_9_of_serve_mid_job_grade_takes_its_jobs_over_once(planar, tmp_path
     details = _details(store, log, served)
     grade = None
     try:
-        with file_lock(course.lock_path("gradebook")):  # serve cannot finish a job: mid-job
+        with file_lock(course.lock_path("gradebook")):  # nobody can finish a job: mid-job
             served.start()
             wait_until("serve leases a job", lambda: _holds(store, served.proc.pid),
                        START_SECONDS, details=details)
             grade = cli_popen(course.root, "grade", NAME, "--jobs", "2", log=log)
             wait_until("grade leases a job", lambda: grade.poll() is not None
                        or _holds(store, grade.pid), START_SECONDS, details=details)
-            assert served.kill9() == -signal.SIGKILL
-            cut = [j for j, pid in _running_pids(store).items() if pid == served.proc.pid]
+            if victim == "serve":
+                assert served.kill9() == -signal.SIGKILL
+                dead, survivor = served.proc.pid, grade.pid
+            else:
+                grade.send_signal(signal.SIGKILL)
+                assert grade.wait(timeout=30) == -signal.SIGKILL
+                dead, survivor = grade.pid, served.proc.pid
+            cut = [j for j, pid in _running_pids(store).items() if pid == dead]
             assert cut, details()
 
         def taken_over() -> bool:
-            return all(store.job(j).state == "done" or _running_pids(store).get(j) == grade.pid
+            return all(store.job(j).state == "done" or _running_pids(store).get(j) == survivor
                        for j in cut)
 
-        # Taken at once (serve's process is gone), not when its lease would have expired.
-        wait_until("grade takes over the jobs serve was running", taken_over,
+        # Taken at once (the process is gone), not when its leases would have expired.
+        wait_until(f"the jobs {victim} was running are taken over", taken_over,
                    LEASE_SECONDS / 2, interval=0.1, details=details)
-        assert grade.wait(timeout=count * GRADE_SECONDS / 4) == 0, details()
-        assert _printed(log) == {f"s{i:02d}": f"{FULL:g}/{FULL:g}\tgraded"
-                                 for i in range(count)}, details()
+        if victim == "serve":
+            assert grade.wait(timeout=count * GRADE_SECONDS / 4) == 0, details()
+            assert _printed(log) == {f"s{i:02d}": f"{FULL:g}/{FULL:g}\tgraded"
+                                     for i in range(count)}, details()
+        else:
+            wait_until("serve grades every version", lambda: store.queue_counts() == {
+                "done": count}, count * GRADE_SECONDS / 4, interval=0.2, details=details)
     finally:
         _stop(grade)
         served.close()
     per = _per_version(store)
     assert len(per) == count and set(per.values()) == {(1, 1)}, details()
     assert store.queue_counts() == {"done": count}
-    for job_id in cut:  # leased again by grade when serve died, and graded once
+    for job_id in cut:  # leased again by the survivor, and graded once
         job = store.job(job_id)
         assert (job.state, job.attempts) == ("done", 2), job
-        assert int(job.lease_owner.split(":")[1]) == grade.pid, job
-    assert _graders(store) == {grade.pid: count}  # serve stored nothing before it died
+        assert int(job.lease_owner.split(":")[1]) == survivor, job
+    assert _graders(store) == {survivor: count}  # the dead one stored nothing
