@@ -52,7 +52,15 @@ from .files import (
     sweep,
     sync_dir,
 )
-from .jobs import LEASE_SECONDS, MAX_ATTEMPTS, Job, JobRecords, StoredResult, owner_name
+from .jobs import (
+    LEASE_SECONDS,
+    MAX_ATTEMPTS,
+    Job,
+    JobRecords,
+    StoredResult,
+    VersionClaim,
+    owner_name,
+)
 from .lti import LtiRecords
 from .migrations import SCHEMA_VERSION
 from .people import PeopleRecords, Session
@@ -61,9 +69,9 @@ from .versions import Origin, Upload, Version, VersionRecords
 __all__ = [
     "DB_NAME", "LEASE_SECONDS", "MAX_ATTEMPTS", "SCHEMA_VERSION", "DatabaseError", "Job",
     "OperationalError", "Origin", "QueueHealth", "SchemaTooNew", "Session", "Store",
-    "StoreFull", "StoredResult", "Upload", "Version", "copy_database", "durable_write",
-    "file_lock", "free_bytes", "full_disk", "no_room", "owner_name", "read_only_rows", "reading",
-    "sweep", "sync_dir",
+    "StoreFull", "StoredResult", "Upload", "Version", "VersionClaim", "copy_database",
+    "durable_write", "file_lock", "free_bytes", "full_disk", "no_room", "owner_name",
+    "read_only_rows", "reading", "sweep", "sync_dir",
 ]
 
 

@@ -154,6 +154,28 @@ def test_migration_4_records_the_lms_user_of_every_collected_version(tmp_path) -
          "member": "Bob B_7_assignsubmission_file/nb.ipynb", "source": "moodle.zip"}]
 
 
+def test_migration_5_keeps_one_running_job_per_version(tmp_path) -> None:
+    """The bug's state at schema 4 (grade beside serve: two running jobs of one version): the
+    job renewed last keeps running, the other is superseded, and the schema then refuses a
+    second running job."""
+    root = _schema0(tmp_path)
+    _at_schema(root, 4)
+    db = _raw(root / "course.db")
+    vid = db.execute("SELECT id FROM versions WHERE student = 'bob'").fetchone()[0]
+    ids = [db.execute("INSERT INTO jobs (version_id, state, attempts, lease_owner, lease_until, "
+                      "created_at) VALUES (?, 'running', 1, ?, ?, '2014-11-21T09:00:00Z')",
+                      (vid, owner, until)).lastrowid
+           for owner, until in (("serve", 2000.0), ("grade", 9000.0))]
+    db.commit()
+    db.close()
+    store = Store(root)
+    states = store.inspect("SELECT id, state FROM jobs WHERE version_id = ? AND id IN (?, ?) "
+                           "ORDER BY id", (vid, *ids))
+    assert [r["state"] for r in states] == ["superseded", "running"]
+    with pytest.raises(sqlite3.IntegrityError, match="UNIQUE"), store.transaction() as tx:
+        tx.execute("UPDATE jobs SET state = 'running' WHERE id = ?", (ids[0],))
+
+
 def test_after_migration_every_time_column_holds_one_form(tmp_path) -> None:
     store = Store(_schema0(tmp_path))
     seen = 0
