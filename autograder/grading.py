@@ -44,8 +44,7 @@ from .settings import (
     MAX_SUBMISSION_BYTES,
     MAX_TRACEBACK_CHARS,
 )
-from .store import LEASE_SECONDS, Store, Version, VersionClaim, file_lock, owner_name
-from .store import Job as StoreJob
+from .store import LEASE_SECONDS, Job, Store, Version, VersionClaim, file_lock, owner_name
 
 log = logging.getLogger("autograder.grading")
 
@@ -65,8 +64,9 @@ _FIGURE_EXPORT = (
 
 
 @dataclass
-class Job:
-    """One submission on its way through the pipeline."""
+class Grading:
+    """One grading of one submission on its way through the pipeline (its ``lease`` is the
+    queue's :class:`~autograder.store.Job` it fulfils)."""
 
     student: str
     variant: Variant | None = None
@@ -77,7 +77,7 @@ class Job:
     sha256: str = ""
     probe_seed: str = ""
     version: Version | None = None
-    lease: StoreJob | None = None  # the store's job this grading fulfils
+    lease: Job | None = None  # the store's job this grading fulfils
 
     @property
     def exports(self) -> dict[str, str] | None:
@@ -134,7 +134,7 @@ def practice_notice(submission: Any, filename: str) -> str:
             "practice set do not.")
 
 
-def _read(job: Job, path: Any, name: str) -> Any:
+def _read(job: Grading, path: Any, name: str) -> Any:
     """The parsed submission, or None with the job's status saying why it is unusable."""
     try:
         raw = path.read_bytes()
@@ -171,10 +171,10 @@ def probe_seed(course_seed: str, assignment: str, sha256: str) -> str:
 
 
 def prepare(course: Course, assignment: str, student: str,
-            version: Version | None = None) -> Job:
+            version: Version | None = None) -> Grading:
     """Read the submission (``version``, default the student's graded one) and rebuild it onto
     the student's own release template."""
-    job = Job(student)
+    job = Grading(student)
     job.version = version or course.store.current(assignment, student)
     if job.version is None:
         job.status, job.message = Status.NOT_SUBMITTED, (
@@ -206,7 +206,7 @@ def prepare(course: Course, assignment: str, student: str,
     return job
 
 
-def evaluate(job: Job, run: RunResult | None, assignment: str) -> Result:
+def evaluate(job: Grading, run: RunResult | None, assignment: str) -> Result:
     """The result of one submission (the exercise's checks run here, in the grader)."""
     result = Result(assignment, job.student, job.status, job.message, sha256=job.sha256,
                     probe_seed=job.probe_seed,
@@ -261,7 +261,7 @@ def _cap(text: str, limit: int) -> str:
     return text[:limit] + f"\n[... {len(text) - limit} more characters]"
 
 
-def record_in_gradebook(course: Course, assignment: str, job: Job) -> None:
+def record_in_gradebook(course: Course, assignment: str, job: Grading) -> None:
     """nbgrader autograde of the rebuilt notebook with :class:`RecordChecks` (no kernel); its
     ``timestamp.txt`` is the graded version's submission time."""
     from .nbgrader_ext import autograde
@@ -271,7 +271,7 @@ def record_in_gradebook(course: Course, assignment: str, job: Job) -> None:
     write_bytes(folder / "timestamp.txt", job.version.submitted.strftime(STAMP_FORMAT).encode())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # SQLAlchemy 2.1 SAWarnings from nbgrader: harmless
-        outcome = autograde(_api(course), assignment, job.student)
+        outcome = autograde(_recording_api(course), assignment, job.student)
     if not outcome["success"]:
         raise CourseError(f"nbgrader autograde {assignment} {job.student} failed:\n"
                           f"{(outcome.get('error') or outcome.get('log') or '')[-2000:]}")
@@ -280,7 +280,7 @@ def record_in_gradebook(course: Course, assignment: str, job: Job) -> None:
 _APIS: dict[str, Any] = {}
 
 
-def _api(course: Course):
+def _recording_api(course: Course):
     """nbgrader's API configured for recording (built once per course directory).
 
     Sanitizing keeps nbgrader's ClearOutput and DeduplicateIds; its OverwriteKernelspec,
@@ -323,7 +323,7 @@ def submitted_students(course: Course, assignment: str) -> list[str]:
 
 
 def _prepare_all(course: Course, assignment: str, wanted: list[tuple[str, Version | None]]
-                 ) -> tuple[list[Job], dict[str, Result]]:
+                 ) -> tuple[list[Grading], dict[str, Result]]:
     """Jobs for the students whose submission could be read; results for those that failed."""
     prepared, failed = [], {}
     for s, version in wanted:
@@ -332,7 +332,7 @@ def _prepare_all(course: Course, assignment: str, wanted: list[tuple[str, Versio
         except CourseError as exc:  # e.g. a folder in submitted/ that is no student id
             failed[s] = Result(assignment, s, Status.ERROR, str(exc)[:MAX_MESSAGE_CHARS])
         except Exception as exc:  # noqa: BLE001 - one submission never stops the batch
-            job = Job(s, variant=course.stored_variant(assignment, s), status=Status.ERROR,
+            job = Grading(s, variant=course.stored_variant(assignment, s), status=Status.ERROR,
                       message=f"grader error reading the submission: {type(exc).__name__}: "
                               f"{exc}", version=version or course.store.current(assignment, s))
             job.rebuilt = notebooks.rebuild(course.student_template(assignment, s), {})
@@ -342,10 +342,10 @@ def _prepare_all(course: Course, assignment: str, wanted: list[tuple[str, Versio
 
 #: Called under the gradebook lock right after a version is recorded (the course server
 #: writes that version's feedback page there); returns the page's path, or "".
-AfterRecord = Callable[[Job, Result], str]
+AfterRecord = Callable[[Grading, Result], str]
 
 
-def _finish(course: Course, assignment: str, job: Job, run: RunResult | None, owner: str,
+def _finish(course: Course, assignment: str, job: Grading, run: RunResult | None, owner: str,
             after_record: AfterRecord | None = None) -> Result:
     """Check, then store the result: in the store (tied to the version graded), and, while the
     version is still the student's latest, in the result file and nbgrader's gradebook."""
@@ -444,11 +444,11 @@ class _Batch:
         self.progress = progress
         self.owner = owner_name()
         self.leases = Leases(course.store, self.owner)
-        self.waiting: list[Job] = []  # versions another live process is grading now
-        self.pending: dict[Future, Job] = {}
+        self.waiting: list[Grading] = []  # versions another live process is grading now
+        self.pending: dict[Future, Grading] = {}
         self.pool: ThreadPoolExecutor | None = None
 
-    def take(self, job: Job) -> VersionClaim:
+    def take(self, job: Grading) -> VersionClaim:
         """The version's claim (any thread); a leased job is held until it is recorded."""
         claim = self.course.store.claim_version(self.owner, job.version.id,
                                                 graded_after=self.since)
@@ -457,23 +457,23 @@ class _Batch:
             self.leases.hold(claim.job.id)
         return claim
 
-    def kernel(self, job: Job) -> RunResult:
+    def kernel(self, job: Grading) -> RunResult:
         return run_notebook(notebooks.for_execution(job.rebuilt), exports=job.exports,
                             limits=self.limits, sandbox=self.sandbox)
 
-    def take_and_run(self, job: Job) -> tuple[VersionClaim, RunResult | None]:
+    def take_and_run(self, job: Grading) -> tuple[VersionClaim, RunResult | None]:
         """A pool thread's task: claim the version just before its kernel, then run it."""
         claim = self.take(job)
         return claim, (self.kernel(job) if claim.job is not None else None)
 
-    def finish(self, job: Job, run: RunResult | None) -> None:
+    def finish(self, job: Grading, run: RunResult | None) -> None:
         self.results[job.student] = _finish(self.course, self.assignment, job, run, self.owner)
         if job.lease is not None:
             self.leases.done(job.lease.id)
         if self.progress and job.status != Status.NOT_SUBMITTED:
             self.progress(1)
 
-    def conclude(self, job: Job, claim: VersionClaim, ran: RunResult | None) -> None:
+    def conclude(self, job: Grading, claim: VersionClaim, ran: RunResult | None) -> None:
         """Record what was graded here, take another grader's result, or wait for it."""
         if claim.busy is not None:
             self.waiting.append(job)
@@ -484,7 +484,7 @@ class _Batch:
         else:
             self.finish(job, ran)
 
-    def claim_here(self, job: Job) -> None:
+    def claim_here(self, job: Grading) -> None:
         """A claim made in this thread: its run goes to the pool, the rest is concluded."""
         claim = self.take(job)
         if claim.job is not None and job.plan is not None:
@@ -492,7 +492,7 @@ class _Batch:
         else:
             self.conclude(job, claim, None)
 
-    def run(self, prepared: list[Job], workers: int) -> None:
+    def run(self, prepared: list[Grading], workers: int) -> None:
         """Grade ``prepared`` with ``workers`` kernels at once."""
         from .nbgrader_ext import batch_gradebook
 
@@ -593,8 +593,8 @@ def grade(
     return [results[s] for s in names]
 
 
-def run_leased(course: Course, lease: StoreJob, *, sandbox: bool = True,
-               limits: Limits | None = None) -> tuple[Job, RunResult | None]:
+def run_leased(course: Course, lease: Job, *, sandbox: bool = True,
+               limits: Limits | None = None) -> tuple[Grading, RunResult | None]:
     """The rebuild and sandboxed run of one leased job's version (the course server's
     workers; :func:`finish_leased` checks and records it). A grader failure raises (the
     caller gives the job back); the student's never does."""
@@ -604,7 +604,7 @@ def run_leased(course: Course, lease: StoreJob, *, sandbox: bool = True,
     course.ensure_master(version.assignment)
     prepared, failed = _prepare_all(course, version.assignment, [(version.student, version)])
     if failed:  # e.g. no longer a valid student id: stored as that error, never recorded
-        job = Job(version.student, status=Status.ERROR, version=version,
+        job = Grading(version.student, status=Status.ERROR, version=version,
                   message=failed[version.student].message)
     else:
         job = prepared[0]
@@ -616,7 +616,7 @@ def run_leased(course: Course, lease: StoreJob, *, sandbox: bool = True,
     return job, run
 
 
-def finish_leased(course: Course, job: Job, run: RunResult | None, owner: str,
+def finish_leased(course: Course, job: Grading, run: RunResult | None, owner: str,
                   after_record: AfterRecord | None = None) -> Result:
     """Check, store and record what :func:`run_leased` ran, as :func:`grade` does."""
     if job.rebuilt is None:  # never prepared: stored as its error only

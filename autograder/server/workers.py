@@ -299,7 +299,7 @@ class Workers:
                     if not self._no_room(exc):  # a full disk is said once, by the pause
                         raise
 
-    def _feedback(self, job: grading.Job, result) -> str:
+    def _feedback(self, job: grading.Grading, result) -> str:
         """The feedback page of the version just recorded (under the gradebook lock), when
         its student may read it now; otherwise it is made when first asked for
         (:func:`version_page`), and never for a student who may not see it."""

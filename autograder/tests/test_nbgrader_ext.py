@@ -33,7 +33,7 @@ pytestmark = pytest.mark.slow
 STUDENTS = ["early", "honest_late", "wrong_late", "extended", "untouched"]
 
 
-def _run_in_process(job: grading.Job) -> RunResult:
+def _run_in_process(job: grading.Grading) -> RunResult:
     """What the sandboxed kernel would export for the job's rebuilt notebook, run here."""
     values, errors, _ = run_in_process(notebooks.for_execution(job.rebuilt), job.plan.exports)
     return RunResult("ok", "", [], exports=values, export_errors=errors)
@@ -138,7 +138,7 @@ def test_outside_a_batch_the_converter_is_nbgraders_own(checked, tmp_path, monke
         return real(*args, **kwargs)
 
     monkeypatch.setattr(nbgrader_autograde, "Gradebook", counting)  # observe, not change
-    api = grading._api(course)
+    api = grading._recording_api(course)
     assert autograde(api, A, "early")["success"]
     assert len(opened) == 5  # nbgrader 0.9.6's init_assignment: five ``with Gradebook``
     opened.clear()
@@ -154,7 +154,7 @@ def test_an_assignment_unknown_to_the_gradebook_fails_as_nbgraders_own(checked, 
     ghost = course.rebuilt_dir("ghost", "early") / "ghost.ipynb"  # a notebook, no assignment
     ghost.parent.mkdir(parents=True)
     shutil.copy(course.release_path(A, "early"), ghost)
-    api = grading._api(course)
+    api = grading._recording_api(course)
     outside = autograde(api, "ghost", "early")
     with batch_gradebook(course.db_url):
         inside = autograde(api, "ghost", "early")
