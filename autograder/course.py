@@ -9,12 +9,12 @@ Layout of ``DIR`` (nbgrader's own steps plus what this package adds)::
     release/<A>/<A>.ipynb       nbgrader's release (parameters of the exam)
     release/<A>/<student>/<A>.ipynb   that student's copy, their parameters in the locked cell
     variants/<A>/<student>.json       that student's variant + answer key (never regenerated)
-    course.db                   the store: every version handed in, grading jobs and results,
-                                release times, the server's tokens (see autograder.store)
+    course.db                   the store: every version handed in, grading jobs and their one
+                                result row each, release times, the server's tokens and
+                                sessions (see autograder.store)
     submitted/<student>/<A>/versions/<sha256>.ipynb   the bytes of each version handed in
     autograder/rebuilt/<student>/<A>/  what nbgrader autogrades (release + answer sources, and
                                 the graded version's timestamp.txt)
-    autograder/results/<A>/<student>.json   check results and grading status
     autograded/, feedback/      nbgrader's steps
 """
 
@@ -121,8 +121,8 @@ class Layout:
     """Every path of a course directory, in one place (no side effects: nbgrader's
     preprocessors, which get only the directory, use it too).
 
-    >>> Layout(Path("/c")).results_path("a", "ann").as_posix()
-    '/c/autograder/results/a/ann.json'
+    >>> Layout(Path("/c")).variant_path("a", "ann").as_posix()
+    '/c/variants/a/ann.json'
     """
 
     def __init__(self, root: Path | str) -> None:
@@ -138,9 +138,6 @@ class Layout:
         if student is None:
             return self.path("release", assignment, f"{assignment}.ipynb")
         return self.path("release", assignment, check_student_id(student), f"{assignment}.ipynb")
-
-    def results_path(self, assignment: str, student: str) -> Path:
-        return self.path("autograder", "results", assignment, f"{check_student_id(student)}.json")
 
     def rebuilt_dir(self, assignment: str, student: str) -> Path:
         """What nbgrader autogrades: the rebuilt notebook and its ``timestamp.txt``."""

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from . import checks, deadlines, notebooks, registry
-from .course import Course, CourseError, write_bytes, write_json
+from .course import Course, CourseError, write_bytes
 from .deadlines import STAMP_FORMAT
 from .execution import Limits, RunResult, SandboxUnavailable, require_sandbox, run_notebook
 from .protocol import PartResult, Plan, Variant
@@ -261,17 +261,19 @@ def _cap(text: str, limit: int) -> str:
     return text[:limit] + f"\n[... {len(text) - limit} more characters]"
 
 
-def record_in_gradebook(course: Course, assignment: str, job: Grading) -> None:
-    """nbgrader autograde of the rebuilt notebook with :class:`RecordChecks` (no kernel); its
-    ``timestamp.txt`` is the graded version's submission time."""
-    from .nbgrader_ext import autograde
+def record_in_gradebook(course: Course, assignment: str, job: Grading, result: Result) -> None:
+    """nbgrader autograde of the rebuilt notebook with :class:`RecordChecks` (no kernel),
+    which writes ``result`` into its test cells; its ``timestamp.txt`` is the graded version's
+    submission time."""
+    from .nbgrader_ext import autograde, handing_over
 
     folder = course.rebuilt_dir(assignment, job.student)
     notebooks.write(job.rebuilt, folder / f"{assignment}.ipynb")
     write_bytes(folder / "timestamp.txt", job.version.submitted.strftime(STAMP_FORMAT).encode())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # SQLAlchemy 2.1 SAWarnings from nbgrader: harmless
-        outcome = autograde(_recording_api(course), assignment, job.student)
+        with handing_over(course.root, assignment, job.student, result):
+            outcome = autograde(_recording_api(course), assignment, job.student)
     if not outcome["success"]:
         raise CourseError(f"nbgrader autograde {assignment} {job.student} failed:\n"
                           f"{(outcome.get('error') or outcome.get('log') or '')[-2000:]}")
@@ -347,39 +349,40 @@ AfterRecord = Callable[[Grading, Result], str]
 
 def _finish(course: Course, assignment: str, job: Grading, run: RunResult | None, owner: str,
             after_record: AfterRecord | None = None) -> Result:
-    """Check, then store the result: in the store (tied to the version graded), and, while the
-    version is still the student's latest, in the result file and nbgrader's gradebook."""
+    """Check, then record and store the result: while the version is still the student's
+    latest, in nbgrader's gradebook (which the feedback pages are made from), and in every case
+    in the store, as the one result row of this grading, in the transaction that ends its job.
+    Both happen under the recorders' lock, so the store's newest recorded row is always the
+    gradebook's (:meth:`~autograder.store.Store.recorded_result`)."""
     if job.status == Status.NOT_SUBMITTED:  # nothing to grade, nothing stored
         return Result(assignment, job.student, job.status, job.message)
     result = evaluate(job, run, assignment)
-    path = course.results_path(assignment, job.student)
-    feedback = ""
-    # One recorder at a time across processes (grade, collect and serve may run together):
-    # the result file and the gradebook always hold the same, latest, version.
+    late = deadlines.lateness(course.root, assignment, job.student, result.score,
+                              job.version.submitted)
+    # One recorder at a time across processes (grade, collect and serve may run together).
     with file_lock(course.lock_path("gradebook")):
         current = course.store.current(assignment, job.student)
         latest = current is not None and current.id == job.version.id
-        if latest:
-            write_json(path, result.to_json())
         if latest and job.variant is not None:  # not on the roster: never in the gradebook
             started = time.perf_counter()
             try:
-                record_in_gradebook(course, assignment, job)
+                record_in_gradebook(course, assignment, job, result)
             except Exception as exc:  # noqa: BLE001 - named in export; the batch goes on
                 result.status = Status.ERROR
                 result.message = f"recording in the gradebook failed: {exc}"[:MAX_SENTENCE_CHARS]
             else:
                 result.recorded = True
             result.record_seconds = round(time.perf_counter() - started, 3)
-            write_json(path, result.to_json())
-            if result.recorded and after_record is not None:
-                feedback = after_record(job, result)
-    if job.lease is not None:
-        late = deadlines.lateness(course.root, assignment, job.student, result.score,
-                                  job.version.submitted)
-        course.store.complete(job.lease.id, owner, result.to_json(), recorded=result.recorded,
-                              late_by=late.seconds_late if late and late.deadline else None,
-                              penalty=late.penalty if late else None, feedback=feedback)
+        if job.lease is None:
+            return result
+        stored = course.store.complete(
+            job.lease.id, owner, result.to_json(), recorded=result.recorded,
+            late_by=late.seconds_late if late and late.deadline else None,
+            penalty=late.penalty if late else None)
+        if stored and result.recorded and after_record is not None:
+            page = after_record(job, result)
+            if page:
+                course.store.set_feedback(job.lease.id, page)
     return result
 
 
@@ -628,9 +631,12 @@ def finish_leased(course: Course, job: Grading, run: RunResult | None, owner: st
 
 
 def load_result(course: Course, assignment: str, student: str) -> Result | None:
-    """The stored result of a submission, or None (never graded, or an unreadable file)."""
-    path = course.results_path(assignment, student)
-    try:
-        return Result.from_json(json.loads(path.read_text())) if path.exists() else None
-    except (ValueError, KeyError, TypeError):
-        return None
+    """The result a student's grade shows, from the store: the newest of their graded
+    version's, else the one last recorded (a newer version waits to be graded); None before
+    any grading."""
+    store = course.store
+    current = store.current(assignment, student)
+    row = store.result(current.id) if current is not None else None
+    if row is None:
+        row = store.recorded_result(assignment, student)
+    return Result.from_json(row.result) if row is not None else None

@@ -58,16 +58,46 @@ from .protocol import Variant
 from .registry import PARAMS_CELL
 from .results import Result
 from .settings import MAX_DRAWINGS_CHARS
+from .store import Store
+
+#: The result being recorded, per (course directory, assignment, student): the grader hands
+#: it to :class:`RecordChecks` in memory (under the recorders' lock) and stores it in the
+#: course's store right after, so no file stands between the two.
+_RECORDING: dict[tuple[str, str, str], Result] = {}
+
+
+@contextlib.contextmanager
+def handing_over(root: Path, assignment: str, student: str, result: Result) -> Iterator[None]:
+    """:class:`RecordChecks` records ``result`` for (assignment, student) within the block."""
+    key = (str(root), assignment, student)
+    _RECORDING[key] = result
+    try:
+        yield
+    finally:
+        _RECORDING.pop(key, None)
+
+
+def _variant(layout: Layout, assignment: str, student: str) -> Variant | None:
+    path = layout.variant_path(assignment, student)
+    return Variant.from_json(json.loads(path.read_text())) if path.exists() else None
 
 
 def _stored(layout: Layout, assignment: str, student: str) -> tuple[Result, Variant] | None:
-    """The stored result and variant of (assignment, student), or None if either is missing."""
-    results_file = layout.results_path(assignment, student)
-    variant_file = layout.variant_path(assignment, student)
-    if not results_file.exists() or not variant_file.exists():
+    """The result last recorded for (assignment, student), as the course's store holds it
+    (:meth:`~autograder.store.Store.recorded_result`), and the student's variant; None if
+    either is missing."""
+    store = _STORES.get(str(layout.root))
+    if store is None:
+        store = _STORES[str(layout.root)] = Store(layout.root)
+    row = store.recorded_result(assignment, student)
+    variant = _variant(layout, assignment, student)
+    if row is None or variant is None:
         return None
-    return (Result.from_json(json.loads(results_file.read_text())),
-            Variant.from_json(json.loads(variant_file.read_text())))
+    return Result.from_json(row.result), variant
+
+
+#: The store of each course directory, opened once per process.
+_STORES: dict[str, Store] = {}
 
 
 class RecordChecks(NbGraderPreprocessor):
@@ -80,10 +110,10 @@ class RecordChecks(NbGraderPreprocessor):
         assignment, student = info["assignment"], info["student"]
         root = Path(self.course_root)
         layout = Layout(root)
-        stored = _stored(layout, assignment, student)
-        if stored is None:
+        result = _RECORDING.get((str(root), assignment, student))
+        variant = _variant(layout, assignment, student)
+        if result is None or variant is None:
             raise ValueError(f"no check results for {student}/{assignment}: run grade first")
-        result, variant = stored
         parts = {p.grade_id: p for p in result.parts}
         for cell in nb.cells:
             gid = notebooks.grade_id(cell)

@@ -1,5 +1,6 @@
-"""The result of grading one submission: a typed record, stored as JSON in the course directory
-(``autograder/results/<A>/<student>.json``), read by the gradebook recorder, export and report.
+"""The result of grading one submission: a typed record, stored as JSON in the store's one result
+row of that grading (``results.result``), which export, the pages, the feedback and AGS read;
+the gradebook recorder gets it in memory just before it is stored.
 
 Every status and its one sentence are here, once.
 

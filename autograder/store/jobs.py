@@ -259,6 +259,15 @@ class JobRecords:
                           "LIMIT 1", (version_id,))
         return _result(rows[0]) if rows else None
 
+    def recorded_result(self, assignment: str, student: str) -> StoredResult | None:
+        """The result last recorded into nbgrader's gradebook for (assignment, student): what
+        its feedback page shows. Results are stored under the recorders' lock in the order
+        they are recorded, so the newest recorded row is the gradebook's."""
+        rows = self._rows("SELECT r.* FROM results r JOIN versions v ON v.id = r.version_id "
+                          "WHERE v.assignment = ? AND v.student = ? AND r.recorded = 1 "
+                          "ORDER BY r.id DESC LIMIT 1", (assignment, student))
+        return _result(rows[0]) if rows else None
+
     def results_since(self, assignment: str, since: str) -> int:
         """How many results of ``assignment`` were stored after the instant ``since``."""
         rows = self._rows("SELECT COUNT(*) AS n FROM results r JOIN versions v ON "

@@ -25,6 +25,22 @@ def submit(course: Course, assignment: str, student: str, answers: dict[str, str
     handin.submit(course, assignment, student, notebooks.dumps(nb))
 
 
+def store_result(course: Course, assignment: str, student: str, result) -> None:
+    """``result`` (a :class:`autograder.results.Result`) as the one result row of a grading
+    of the student's graded version, stored as ``grade`` stores it (leased, then completed).
+    A student who handed in nothing hands in their release copy first (a result is always a
+    version's)."""
+    store = course.store
+    if store.current(assignment, student) is None:
+        handin.submit(course, assignment, student,
+                      course.release_path(assignment, student).read_bytes())
+    version = store.current(assignment, student)
+    claim = store.claim_version("a test", version.id)
+    assert claim.job is not None, claim
+    assert store.complete(claim.job.id, "a test", result.to_json(), recorded=result.recorded,
+                          late_by=None, penalty=None)
+
+
 def release_at(course: Course, assignment: str, when: str) -> None:
     """Date the release of ``assignment`` (every student released so far) at ``when`` (ISO
     UTC), as if it had been released then: a hand-in may not predate its release, and the

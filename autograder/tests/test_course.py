@@ -19,7 +19,7 @@ from autograder.course import Course
 from autograder.protocol import Variant
 from autograder.registry import get
 
-from .conftest import submit, unsigned
+from .conftest import store_result, submit, unsigned
 from .fixtures.engine import (
     FULL,
     HONEST,
@@ -208,14 +208,11 @@ def test_export_reports_each_status(graded, capsys, tmp_path):
     assert status[("absent", A)]["status"] == "not submitted"
     assert status[("late", A)]["status"] == "not graded"
     assert status[("honest", OTHER)]["status"] == "not submitted"
-    # a crash between check and record
-    path = course.results_path(A, "untouched")
-    saved = path.read_text()
-    path.write_text(json.dumps({**json.loads(saved), "recorded": False}))
-    try:
-        status = _export(capsys, course, tmp_path)
-    finally:
-        path.write_text(saved)
+    # a crash between check and record: a grading stored, not recorded
+    saved = grading.load_result(course, A, "untouched")
+    saved.recorded = False
+    store_result(course, A, "untouched", saved)
+    status = _export(capsys, course, tmp_path)
     assert status[("untouched", A)]["status"].startswith("not recorded")
 
 
@@ -304,7 +301,7 @@ def test_grade_refuses_without_sandbox(planar, tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(sandbox, "sandbox_status", lambda: (False, "bwrap: no permission"))
     code, _, err = _cli(capsys, "--course", course.root, "grade", A)
     assert code == 1 and "refusing" in err and "--unsafe-no-sandbox" in err
-    assert not course.results_path(A, "s1").exists()
+    assert course.store.inspect("SELECT COUNT(*) AS n FROM results") == [{"n": 0}]
 
 
 @pytest.mark.sandbox
@@ -327,7 +324,7 @@ def test_grade_a_student_without_submission(graded, capsys):
     course, _ = graded
     code, out, _ = _cli(capsys, "--course", course.root, "grade", A, "--student", "late")
     assert code == 0 and "late\t0/0\tnot_submitted" in out
-    assert not course.results_path(A, "late").exists()
+    assert grading.load_result(course, A, "late") is None
 
 
 @pytest.mark.sandbox  # the course graded in the sandbox

@@ -12,11 +12,11 @@ import pytest
 
 from autograder import checks, cli, deadlines, export, handin, notebooks
 from autograder.collect import student_of
-from autograder.course import Course, CourseError, write_json
+from autograder.course import Course, CourseError
 from autograder.results import Result, Status
 from autograder.similarity import Pair, normalised, report
 
-from .conftest import release_at, unsigned
+from .conftest import release_at, store_result, unsigned
 from .fixtures.samples import fill, honest
 
 A = "transmission"
@@ -97,8 +97,7 @@ def test_lms_files_send_no_grade_that_was_never_recorded(tmp_path):
                     grade.auto_score = grade.max_score if points is None else points
         gb.db.commit()
     for student, recorded in (("ann", True), ("bo", False)):
-        write_json(course.results_path(A, student),
-                   Result(A, student, Status.GRADED, recorded=recorded).to_json())
+        store_result(course, A, student, Result(A, student, Status.GRADED, recorded=recorded))
     status = {r["student"]: (r["score"], r["status"]) for r in export.rows(course)}
     assert status == {"ann": ("6", "graded"),
                       "bo": ("3", "not recorded (grading was interrupted: run grade again)"),
@@ -135,9 +134,8 @@ def test_identical_short_formulas_are_no_copy_and_40_tokens_are(tmp_path, rng):
         exported = dict(variant.answers)
         parts = checks.grade(variant, exported, {}, checks.plan(variant, rng).private)
         assert all(p.points == p.max_points for p in parts)
-        write_json(course.results_path(A, student),
-                   Result(A, student, Status.GRADED, parts=parts, recorded=True,
-                          exported=exported).to_json())
+        store_result(course, A, student, Result(A, student, Status.GRADED, parts=parts,
+                                                recorded=True, exported=exported))
     assert report(course, A) == [Pair(
         "di", "ed", "code", "the same 3 answer cells (answer_J_2, answer_ddtheta_2_max, "
         "answer_n_r) once whitespace and names are normalised, 40 tokens")]

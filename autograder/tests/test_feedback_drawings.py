@@ -11,6 +11,7 @@ import base64
 import io
 import json
 import re
+from datetime import UTC, datetime
 
 import numpy as np
 import pytest
@@ -21,6 +22,7 @@ from autograder.course import Course
 from autograder.policy import Policy, set_policy
 from autograder.protocol import PartResult, Variant
 from autograder.results import Result, Status
+from autograder.store import Store
 from autograder.variants import exam_variant
 from solutions import dh
 
@@ -251,10 +253,12 @@ def _course_files(tmp_path, assignment: str, exported: dict, parts: list[PartRes
     v = exam_variant(assignment)
     (root / "variants" / assignment).mkdir(parents=True)
     (root / "variants" / assignment / "s.json").write_text(json.dumps(v.to_json()))
-    res = Result(assignment, "s", Status.GRADED, parts=parts, exported=exported)
-    (root / "autograder" / "results" / assignment).mkdir(parents=True)
-    (root / "autograder" / "results" / assignment / "s.json").write_text(
-        json.dumps(res.to_json()))
+    res = Result(assignment, "s", Status.GRADED, parts=parts, exported=exported, recorded=True)
+    store = Store(root)  # the one result row of a grading of s's version, as grade stores it
+    version, _ = store.add_version(assignment, "s", b"{}", datetime(2014, 11, 21, tzinfo=UTC),
+                                   "a test", "web", "test")
+    job = store.claim_version("a test", version.id).job
+    store.complete(job.id, "a test", res.to_json(), recorded=True, late_by=None, penalty=None)
     return root
 
 
@@ -276,8 +280,10 @@ def _resources(assignment: str) -> dict:
 
 def _record(root, assignment: str, nb, *, draw: bool = True):
     """The notebook as recorded by grading, then (``draw``) as the feedback page shows it."""
-    nb = nbgrader_ext.RecordChecks(course_root=str(root)).preprocess(nb, _resources(
-        assignment))[0]
+    res = Result.from_json(Store(root).recorded_result(assignment, "s").result)
+    with nbgrader_ext.handing_over(root, assignment, "s", res):  # as grading hands it over
+        nb = nbgrader_ext.RecordChecks(course_root=str(root)).preprocess(nb, _resources(
+            assignment))[0]
     if draw:
         nb = nbgrader_ext.AddDrawings(course_root=str(root)).preprocess(nb, _resources(
             assignment))[0]

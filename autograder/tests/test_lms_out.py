@@ -33,6 +33,7 @@ from autograder import cli, export, feedback, lms, lms_upload, roster
 from autograder.course import Course, CourseError, write_json
 from autograder.results import Result, Status
 
+from .conftest import store_result
 from .fixtures.engine import NAME, OTHER
 
 A = NAME
@@ -149,8 +150,7 @@ def _grade(course: Course, student: str, fraction: float = 1.0) -> None:
             for grade in nb.grades:
                 grade.auto_score = grade.max_score * fraction
         gb.db.commit()
-    write_json(course.results_path(A, student),
-               Result(A, student, Status.GRADED, recorded=True).to_json())
+    store_result(course, A, student, Result(A, student, Status.GRADED, recorded=True))
 
 
 @pytest.fixture

@@ -21,7 +21,7 @@ from nbgrader.api import Gradebook
 from autograder import deadlines, grading, handin, notebooks
 from autograder.course import Course
 from autograder.execution import RunResult
-from autograder.nbgrader_ext import autograde, batch_gradebook
+from autograder.nbgrader_ext import autograde, batch_gradebook, handing_over
 from autograder.stress import run_in_process
 
 from .fixtures.engine import FULL, HONEST, NAME, WRONG, exercises_folder, selected
@@ -127,7 +127,7 @@ def test_outside_a_batch_the_converter_is_nbgraders_own(checked, tmp_path, monke
     shutil.copytree(checked, root)
     course = Course(root)
     job = grading.prepare(course, A, "early", None)
-    grading._finish(course, A, job, _run_in_process(job), "test")  # results on disk
+    result = grading._finish(course, A, job, _run_in_process(job), "test")
     import nbgrader.converters.autograde as nbgrader_autograde
 
     opened: list[str] = []
@@ -139,11 +139,12 @@ def test_outside_a_batch_the_converter_is_nbgraders_own(checked, tmp_path, monke
 
     monkeypatch.setattr(nbgrader_autograde, "Gradebook", counting)  # observe, not change
     api = grading._recording_api(course)
-    assert autograde(api, A, "early")["success"]
-    assert len(opened) == 5  # nbgrader 0.9.6's init_assignment: five ``with Gradebook``
-    opened.clear()
-    with batch_gradebook(course.db_url):
+    with handing_over(root, A, "early", result):  # what the grader hands its recorder
         assert autograde(api, A, "early")["success"]
+        assert len(opened) == 5  # nbgrader 0.9.6's init_assignment: five ``with Gradebook``
+        opened.clear()
+        with batch_gradebook(course.db_url):
+            assert autograde(api, A, "early")["success"]
     assert opened == []
 
 

@@ -18,8 +18,10 @@ import json
 import pytest
 
 from autograder import checks, similarity
-from autograder.course import Course, write_json
+from autograder.course import Course
 from autograder.results import Result, Status
+
+from .conftest import store_result
 
 A = "workspace_3r"  # radii on a 5 cm grid and a True/False verdict (hole)
 B = "transmission"  # three real numbers
@@ -31,9 +33,7 @@ def _hand_in(course: Course, student: str, exported: dict, assignment: str = A) 
     parts = checks.grade(variant, exported, {}, {})
     result = Result(assignment, student, Status.GRADED, parts=parts, recorded=True,
                     exported=exported)
-    path = course.results_path(assignment, student)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_json(path, result.to_json())
+    store_result(course, assignment, student, result)
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from autograder import cli
+from autograder import cli, grading
 
 from .conftest import release_at, unsigned
 from .fixtures.engine import FULL, HONEST, NAME, exercises_folder, marked, selected
@@ -642,7 +642,6 @@ def test_a_cell_past_its_time_keeps_what_it_computed(tmp_path, capsys):
     interrupted at 10 s and its answer counts (before issue 10 the kernel was killed and the
     replay lost it: 3 of 5). Without end, not two million lines: a fast machine printed those
     within the 10 s and graded the cell."""
-    import json
 
     from autograder import notebooks
     from autograder.course import Course
@@ -662,5 +661,5 @@ def test_a_cell_past_its_time_keeps_what_it_computed(tmp_path, capsys):
     assert code == 0 and out.startswith("s1\t5/5\ttimeout (cell 6 ran past 10 s"), out
     code, out, _ = _cli(capsys, "--course", course.root, "export")
     assert ",5,5,timeout: cell 6 ran past 10 s" in out, out
-    result = json.loads(course.results_path("planar_2r", "s1").read_text())
-    assert [p["points"] for p in result["parts"]] == [3.0, 2.0]
+    result = grading.load_result(course, "planar_2r", "s1")
+    assert [p.points for p in result.parts] == [3.0, 2.0]

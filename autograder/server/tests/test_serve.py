@@ -551,8 +551,8 @@ def test_two_collects_at_once_and_a_grade_during_a_collect(tmp_path):
             sub = gb.find_submission(ASSIGNMENT, s)
             assert sub.timestamp.replace(tzinfo=UTC) == parse_time(last["submitted_at"]), s
             assert sub.score == last["score"], s
-            kept = json.loads(course.results_path(ASSIGNMENT, s).read_text())
-            assert kept["sha256"] == last["sha256"], s
+            kept = course.store.recorded_result(ASSIGNMENT, s)
+            assert course.store.version(kept.version_id).sha256 == last["sha256"], s
 
 
 def _stored_once(course: Course, count: int) -> None:
