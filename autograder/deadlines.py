@@ -9,6 +9,8 @@ after the due date. Every change is appended to the file's ``history`` (nothing 
 lost), and ``grade`` copies the due date and the extensions into nbgrader's gradebook
 (``Assignment.duedate``, ``SubmittedAssignment.extension``), where nbgrader's own
 ``AssignLatePenalties`` measures how late a submission is from its ``timestamp.txt``.
+What is shown (pages, API, feedback, export, LMS files, AGS scores) is never that record: it
+is :func:`late_for`, computed from the deadlines as they are when it is shown.
 
 The late policy (``late-policy``; default :data:`autograder.settings.LATE_POLICY`, none):
 
@@ -214,10 +216,17 @@ def extend(course: Course, assignment: str, student: str, until: str,
 
 def due_of(root: Path, assignment: str, student: str | None = None) -> datetime | None:
     """The deadline of ``student`` (their extension if any, else the due date), or None."""
-    entry = load(root)["assignments"].get(assignment) or {}
-    if student and student in entry.get("extensions", {}):
-        return parse_time(entry["extensions"][student])
-    return parse_time(entry["due"]) if entry.get("due") else None
+    return _deadline(load(root), assignment, student)[0]
+
+
+def _deadline(data: dict[str, Any], assignment: str,
+              student: str | None) -> tuple[datetime | None, bool]:
+    """``(deadline, extended)`` of ``student`` in the loaded deadlines ``data``."""
+    entry = data["assignments"].get(assignment) or {}
+    extensions = entry.get("extensions") or {}
+    if student and student in extensions:
+        return parse_time(extensions[student]), True
+    return (parse_time(entry["due"]) if entry.get("due") else None), False
 
 
 def read_stamp(folder: Path) -> datetime | None:
@@ -237,7 +246,7 @@ def read_stamp(folder: Path) -> datetime | None:
 
 @dataclass(frozen=True)
 class Lateness:
-    """One submission against its deadline."""
+    """One submission against its deadline, as the deadlines are now (:func:`late_for`)."""
 
     submitted: datetime
     deadline: datetime | None
@@ -245,6 +254,21 @@ class Lateness:
     seconds_late: float
     penalty: float
     policy: LatePolicy
+
+    @property
+    def late_by(self) -> float | None:
+        """Seconds past the deadline (0.0 on time), None when there is no due date: what the
+        API's and the pages' ``late_by`` say."""
+        return self.seconds_late if self.deadline is not None else None
+
+    def given(self, score: float) -> float:
+        """What the LMS records: ``score`` minus the penalty, never below 0.
+
+        >>> Lateness(parse_time("2014-11-21T09:00Z"), None, False, 0.0, 1.5,
+        ...          LatePolicy()).given(6.0)
+        4.5
+        """
+        return round(max(0.0, float(score) - self.penalty), 6)
 
     def sentence(self) -> str:
         """What the feedback says about the submission time.
@@ -266,18 +290,66 @@ class Lateness:
         return text + f"; {self.penalty:g} {unit} off."
 
 
-def lateness(root: Path, assignment: str, student: str, score: float,
-             submitted: datetime | None) -> Lateness | None:
-    """The lateness of a submission made at ``submitted`` (None: no submission time)."""
+def late_for(root: Path, assignment: str, student: str, submitted: datetime | str | None,
+             score: float, data: dict[str, Any] | None = None) -> Lateness | None:
+    """The lateness of ``student``'s submission of ``assignment`` made at ``submitted``, with
+    ``score`` (before the penalty), against the deadlines as they are *now*.
+
+    The one computation of lateness and penalty: the student's page, the API, the
+    instructor's pages, the feedback pages, ``feedback``, ``export`` (CSV and LMS files) and
+    the scores sent to the LMS (AGS) all call it when they show a result, so a moved due
+    date, a new extension or a new late policy changes every view at once. What a result
+    row stored at grade time (``late_by``, ``penalty``) is a record of that time only.
+
+    Parameters
+    ----------
+    root
+        The course directory (its ``deadlines.json``).
+    assignment, student
+        Whose deadline: the student's extension if any, else the due date.
+    submitted
+        The submission time (aware datetime, or stored ISO 8601 text); None: unknown.
+    score
+        The score before any penalty; the penalty is never more than it.
+    data
+        The deadlines as :func:`load` read them, for a caller that asks for many students at
+        once (read once, so every row of one export agrees); default: read now.
+
+    Returns
+    -------
+    Lateness or None
+        None when ``submitted`` is None (no submission time: nothing to measure).
+
+    Examples
+    --------
+    Exactly at the due instant is on time; a second later is late:
+
+    >>> data = {"assignments": {"a": {"due": "2014-11-21T09:00:00Z", "extensions": {}}},
+    ...         "late_policy": {"kind": "percent", "per_day": 10, "cap": 30}}
+    >>> on, late = (late_for(Path("."), "a", "s", t, 6.0, data)
+    ...             for t in ("2014-11-21T09:00:00Z", "2014-11-21T09:00:01Z"))
+    >>> (on.late_by, on.penalty), (late.late_by, late.penalty)
+    ((0.0, 0.0), (1.0, 0.6))
+    """
     if submitted is None:
         return None
-    deadline = due_of(root, assignment, student)
-    entry = load(root)["assignments"].get(assignment) or {}
-    extended = student in entry.get("extensions", {})
+    if isinstance(submitted, str):
+        from .utc import from_iso
+
+        submitted = from_iso(submitted)
+    data = load(root) if data is None else data
+    deadline, extended = _deadline(data, assignment, student)
     late = max(0.0, (submitted - deadline).total_seconds()) if deadline else 0.0
-    pol = policy(root)
-    return Lateness(submitted, deadline, extended, late, min(score, pol.penalty(score, late)),
-                    pol)
+    pol = LatePolicy.from_json(data.get("late_policy") or dict(LATE_POLICY))
+    return Lateness(submitted, deadline, extended, late,
+                    min(float(score), pol.penalty(float(score), late)), pol)
+
+
+def lateness(root: Path, assignment: str, student: str, score: float,
+             submitted: datetime | None) -> Lateness | None:
+    """:func:`late_for` in the argument order grading calls it (the row it stores at grade
+    time is a record of that time; nothing shown reads it)."""
+    return late_for(root, assignment, student, submitted, score)
 
 
 def sync_gradebook(gb: Any, root: Path, assignment: str, student: str) -> None:
