@@ -6,13 +6,17 @@ Two moments use it:
 
 - grading (``nbgrader_ext.RecordChecks``): the test cells get :func:`part_outputs` (the full
   sentence on stdout and the points as the single ``execute_result`` that nbgrader's
-  ``determine_grade`` reads), the figure cells :func:`figure_output`, and the submission time
-  goes under the top as a marked cell (:func:`late_cell`);
+  ``determine_grade`` reads) and the figure cells :func:`figure_output`; nothing about the
+  deadline is written then (it may move);
 - feedback (``nbgrader_ext.PageAtLevel`` and ``AddDrawings``): :func:`arrange` puts the
   grading report of the student's level on top (:func:`report_markdown`: the parts by their
-  titles, their points and, as the level allows, the hint or the full sentence), rewrites each
-  test cell to the sentence of that level with its format-check code and its points output
-  hidden; drawings are added at the ``full`` level only. The page is rendered with this
+  titles, their points and, as the level allows, the hint or the full sentence), then the
+  submission time against the deadline as it is then (:func:`late_cell`, from ``score`` up),
+  and rewrites each test cell to the sentence of that level with its format-check code and its
+  points output hidden; drawings are added at the ``full`` level only;
+- showing a kept page (the course server): :func:`with_lateness` puts the submission-time
+  sentence of *now* in place of the one the page was made with, so a due date moved or an
+  extension granted after the page was made shows at once. The page is rendered with this
   package's template (``templates/autograder_feedback``: nbgrader's feedback template with a
   viewport tag, a language, no remote script and :data:`STYLE`; nbgrader's "Test cell" list
   is not shown, the report names the parts).
@@ -31,6 +35,7 @@ What each level shows of a part (the same words as :func:`autograder.policy.Poli
 
 from __future__ import annotations
 
+import html as _html
 import re
 from pathlib import Path
 from typing import Any
@@ -291,33 +296,77 @@ def drawing_output(fragment: str) -> NotebookNode:
                                             "text/plain": "<a drawing of your answer>"})
 
 
+#: The id of the element holding the submission-time sentence (:func:`late_html`).
+LATE_ID = "autograder-late"
+_LATE = re.compile(rf'<div id="{LATE_ID}">.*?</div>', re.S)
+#: The sentence as pages made before it had its element hold it (a Markdown paragraph).
+_LEGACY_LATE = re.compile(r"<p><strong>Submission time\.</strong>.*?</p>", re.S)
+
+
+def late_html(sentence: str) -> str:
+    """The submission-time sentence as the page holds it: one element of its own, so that
+    :func:`with_lateness` can find it and put the sentence of now in its place.
+
+    >>> late_html("Submitted 2014-11-21T09:00:00Z; the due date was <x>: on time.")[:62]
+    '<div id="autograder-late"><p><strong>Submission time.</strong>'
+    >>> "&lt;x&gt;" in late_html("... <x> ...")
+    True
+    """
+    return (f'<div id="{LATE_ID}"><p><strong>Submission time.</strong> '
+            f"{_html.escape(sentence, quote=False)}</p></div>")
+
+
 def late_cell(sentence: str) -> NotebookNode:
-    """The submission-time cell (marked: a level that shows no score drops it)."""
-    cell = new_markdown_cell(f"**Submission time.** {sentence}")
+    """The submission-time cell (marked: a level that shows no score has none), as raw HTML
+    in a Markdown cell, which nbconvert passes through unchanged."""
+    cell = new_markdown_cell(late_html(sentence))
     cell.metadata[MARK] = "late"
     return cell
 
 
+def with_lateness(page: str, sentence: str) -> str:
+    """``page`` (a kept feedback page's HTML) with ``sentence``, the submission time against
+    the deadline as it is now, in place of the one it was made with; unchanged when it shows
+    none (a level without a score). Only the first such element is replaced: the page's own,
+    which comes right after the report, before any cell of the notebook (whose text is the
+    release's and the answers' code, escaped).
+
+    >>> old = "<body>" + late_html("Submitted t; the due date was d: on time.") + "<p>x</p>"
+    >>> new = with_lateness(old, "Submitted t; the due date was e: late by 1 s.")
+    >>> "was e: late by 1 s" in new and "was d" not in new and new.endswith("<p>x</p>")
+    True
+    >>> with_lateness("<p><strong>Submission time.</strong> on time.</p>", "late.")[-15:]
+    'late.</p></div>'
+    >>> with_lateness("<p>no score here</p>", "late.")
+    '<p>no score here</p>'
+    """
+    fresh = late_html(sentence)
+    out, n = _LATE.subn(lambda _: fresh, page, count=1)
+    if n:
+        return out
+    return _LEGACY_LATE.sub(lambda _: fresh, page, count=1)  # a page kept before 2027
+
+
 # ---------------------------------------------------------------- cell order
 def _kept(cell: NotebookNode, level: str) -> bool:
-    """Whether a cell of the recorded notebook stays on the page: not a report (made again
-    here; notebooks graded before the report moved here hold one unmarked, with the full
-    sentences), the submission time only from ``score`` up."""
+    """Whether a cell of the recorded notebook stays on the page: not a report nor a
+    submission time (both made again here: notebooks graded before hold them, the report
+    unmarked with the full sentences, the submission time against the deadline of their
+    grading)."""
     mark = cell.metadata.get(MARK)
-    if mark == "report" or (cell.cell_type == "markdown" and "nbgrader" not in cell.metadata
-                            and cell.source.startswith("## Grading report")):
-        return False
-    legacy_late = (cell.cell_type == "markdown" and "nbgrader" not in cell.metadata
-                   and cell.source.startswith("**Submission time.**"))
-    return shows(level, "score") if mark == "late" or legacy_late else True
+    ours = cell.cell_type == "markdown" and "nbgrader" not in cell.metadata
+    return not (mark in ("report", "late")
+                or (ours and cell.source.startswith(("## Grading report",
+                                                     "**Submission time.**"))))
 
 
 def arrange(nb: NotebookNode, result: Result, level: str, parts: tuple[Part, ...],
-            is_test: Any, grade_id: Any) -> NotebookNode:
+            is_test: Any, grade_id: Any, late: str | None = None) -> NotebookNode:
     """``nb`` (as grading recorded it) as the page shows it at ``level``: the report on top,
-    then the submission time (from ``score`` up), then the notebook; each test cell's code
-    hidden and its outputs those of :func:`shown_outputs`. ``is_test`` and ``grade_id`` read
-    a cell (:mod:`autograder.notebooks`)."""
+    then ``late``, the submission-time sentence (from ``score`` up; None: no submission
+    time), then the notebook; each test cell's code hidden and its outputs those of
+    :func:`shown_outputs`. ``is_test`` and ``grade_id`` read a cell
+    (:mod:`autograder.notebooks`)."""
     check_level(level)
     titles = _titles(parts)
     recorded = {p.grade_id: p for p in result.parts}
@@ -330,5 +379,6 @@ def arrange(nb: NotebookNode, result: Result, level: str, parts: tuple[Part, ...
             cell.outputs = shown_outputs(part, level, titles.get(gid, gid)) if part else []
     report = new_markdown_cell(report_markdown(result, level, parts))
     report.metadata[MARK] = "report"
-    nb.cells = [report, *cells]
+    shown = [late_cell(late)] if late is not None and shows(level, "score") else []
+    nb.cells = [report, *shown, *cells]
     return nb

@@ -28,9 +28,12 @@ batch they behave exactly like nbgrader's own.
 Late work: :class:`BatchAssignLatePenalties` first copies the course's due date and the
 student's extension (``DIR/deadlines.json``) into the gradebook, then nbgrader's own logic
 measures the lateness from ``timestamp.txt`` and asks the plugin (``plugin_class``, by
-default :class:`CourseLatePenalty`, the course's late policy) for the points off.
-:class:`RecordChecks` writes the same sentence (submitted, deadline, late by, points off)
-under the grading report, so the feedback shows it.
+default :class:`CourseLatePenalty`, the course's late policy) for the points off. That is the
+gradebook's record of grade time (nbgrader's own views show it; ``grade`` writes it again):
+nothing this package shows reads it. :class:`PageAtLevel` puts the sentence (submitted,
+deadline, late by, points off) under the grading report from the deadlines as they are when
+the page is made (:func:`autograder.deadlines.late_for`), never :class:`RecordChecks`, so a
+deadline moved after grading is on the next page made.
 """
 
 from __future__ import annotations
@@ -96,10 +99,8 @@ class RecordChecks(NbGraderPreprocessor):
                 cell.outputs = fp.part_outputs(parts[gid])
             elif gid in result.figures:
                 cell.outputs = [fp.figure_output(result.figures[gid])]
-        late = deadlines.lateness(root, assignment, student, result.score,
-                                  deadlines.read_stamp(layout.rebuilt_dir(assignment, student)))
-        if late is not None:  # as graded: a deadline changed later applies at the next grade
-            nb.cells.insert(0, fp.late_cell(late.sentence()))
+        # No submission-time sentence here: the deadline may move after grading, so the page
+        # says it when it is made (PageAtLevel) and the server when it shows it.
         return nb, resources
 
 
@@ -124,8 +125,13 @@ class PageAtLevel(NbGraderPreprocessor):
             raise ValueError(f"no check results for {student}/{assignment}: run grade first")
         level = self.level or level_for(Course(root), assignment, student)
         exercise = registry.get(assignment)
+        # against the deadlines of now, from the graded version's time (timestamp.txt)
+        late = deadlines.late_for(root, assignment, student,
+                                  deadlines.read_stamp(Layout(root).rebuilt_dir(assignment,
+                                                                               student)),
+                                  stored[0].score)
         nb = fp.arrange(nb, stored[0], level, exercise.parts, notebooks.is_test,
-                        notebooks.grade_id)
+                        notebooks.grade_id, late.sentence() if late else None)
         resources["autograder"] = {"level": level, "title": exercise.title,
                                    "style": fp.STYLE}
         return nb, resources

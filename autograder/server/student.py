@@ -9,7 +9,7 @@ answers 404, exactly as an id that does not exist.
 from __future__ import annotations
 
 from starlette.requests import Request
-from starlette.responses import FileResponse, RedirectResponse, Response
+from starlette.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 from starlette.routing import Route
 
 from .. import registry
@@ -139,7 +139,8 @@ def feedback(request: Request) -> Response:  # sync: Starlette runs it in its th
     if not page:
         raise Problem(404, "There is no feedback page to show for this hand-in (yet): see "
                       "your page for its score.")
-    response = FileResponse(course.root / page, media_type="text/html")
+    # the kept page, with its submission time against the deadlines of now
+    response = HTMLResponse(views.feedback_html(course, version, page))
     response.headers["content-security-policy"] = SANDBOXED_CSP
     response.headers["cache-control"] = "no-store"
     return response

@@ -2,7 +2,11 @@
 with their due dates, policy and state, and one submission as its owner may see it.
 
 Every value a student sees passes the assignment's feedback policy (:mod:`autograder.policy`)
-here, so the HTML pages and the JSON API cannot disagree on what is shown.
+here, so the HTML pages and the JSON API cannot disagree on what is shown. Lateness and penalty
+are computed here when shown (:func:`autograder.deadlines.late_for`, from the deadlines of now),
+never read from the result row, which keeps them as they were at grade time; so is the level
+(:func:`autograder.policy.level_for`) and the sentence of a kept feedback page
+(:func:`feedback_html`).
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from typing import Any
 
 from .. import registry
 from ..course import Course
-from ..deadlines import due_of, iso, load
+from ..deadlines import due_of, iso, late_for, load
 from ..deadlines import policy as late_policy
 from ..policy import LEVELS, level_for, policy
 from ..store import Version
@@ -97,13 +101,35 @@ def submission(course: Course, version: Version, level: str) -> SubmissionView:
     if stored is None or LEVELS.index(level) < LEVELS.index("score"):
         return view
     view.score, view.max_score = stored.score, stored.max_score
-    view.late_by, view.penalty = stored.late_by, stored.penalty
+    late = late_for(course.root, version.assignment, version.student, version.submitted_at,
+                    stored.score)
+    view.late_by, view.penalty = late.late_by, late.penalty
     titles = {p.grade_id: p.title for p in registry.get(version.assignment).parts}
     view.parts = [Part(titles.get(p["grade_id"], p["grade_id"]), float(p["points"]),
                        float(p["max_points"])) for p in stored.result.get("parts", [])]
     if _has_page(course, version, stored, level):
         view.feedback_url = f"/submissions/{version.id}/feedback"  # made when first opened
     return view
+
+
+def feedback_html(course: Course, version: Version, page: str) -> str:
+    """The kept feedback page ``page`` (relative to the course) of ``version`` as it is
+    shown now: its submission-time sentence made from the deadlines of now.
+
+    Why at request time, around the kept page, rather than a page kept per deadline: a page
+    can be made only for its student's latest recorded version (nbgrader's ``autograded/``
+    holds that one alone), so after a due date moves the pages of the older versions in the
+    history could never be made again and would keep saying the old deadline; a page costs
+    nbconvert and the drawings (0.1-0.2 s) against a substitution of one element; and the
+    sentence holds only the course's own times and words, no student text.
+    """
+    from ..feedback_page import with_lateness
+
+    html = (course.root / page).read_text()
+    stored = course.store.result(version.id)
+    late = late_for(course.root, version.assignment, version.student, version.submitted_at,
+                    stored.score if stored else 0.0)
+    return with_lateness(html, late.sentence())
 
 
 def shows_page(level: str) -> bool:

@@ -17,7 +17,7 @@ import pytest
 from nbformat.v4 import new_code_cell, new_notebook
 
 from autograder import feedback, feedback_page, grading, nbgrader_ext, notebooks, registry
-from autograder.course import Course
+from autograder.course import Course, Layout, write_json
 from autograder.policy import Policy, set_policy
 from autograder.protocol import PartResult, Variant
 from autograder.results import Result, Status
@@ -439,11 +439,18 @@ def test_each_level_shows_what_the_policy_says(tmp_path):
                         "a factor is missing."),
              PartResult("test_ddtheta_2_max", 0.0, 2.0, "expected 3.9015.")]
     root = _course_files(tmp_path, a, {"n_r": 114.52}, parts)
+    # graded at 09:00, due an hour before: the page says it from the deadlines of now
+    stamp = Layout(root).rebuilt_dir(a, "s") / "timestamp.txt"
+    stamp.parent.mkdir(parents=True)
+    stamp.write_text("2014-11-21 09:00:00.000000 UTC")
+    write_json(Layout(root).deadlines_path(), {"assignments": {a: {
+        "due": "2014-11-21T08:00:00Z", "extensions": {}}}})
     titles = [p.title for p in registry.get(a).parts]
     seen = {}
     for level in ("none", "score", "hints", "full"):
         nb = _record(root, a, _notebook([p.grade_id for p in parts]), draw=False)
-        nb.cells.insert(0, feedback_page.late_cell("Submitted late."))
+        # what a notebook recorded before holds: its grading's sentence, never shown again
+        nb.cells.insert(0, feedback_page.late_cell("Submitted stale."))
         nb, res = nbgrader_ext.PageAtLevel(course_root=str(root), level=level).preprocess(
             nb, _resources(a))
         report, *rest = nb.cells
@@ -452,8 +459,10 @@ def test_each_level_shows_what_the_policy_says(tmp_path):
         assert all(c.metadata["transient"]["remove_source"] for c in tests)
         assert all(o.output_type == "stream" for c in tests for o in c.outputs)
         lines = [o.text.strip() for c in tests for o in c.outputs]
-        seen[level] = (report.source, lines, any("Submitted late" in c.source for c in rest
-                                                 if c.cell_type == "markdown"))
+        said = " ".join(c.source for c in rest if c.cell_type == "markdown")
+        assert "stale" not in said
+        seen[level] = (report.source, lines, "the due date was 2014-11-21T08:00:00Z: late by 1 h"
+                       in said)
     none, score, hints, full = seen.values()
     assert "Score" not in none[0] and none[1] == [] and not none[2]
     assert "Part" not in none[0] and not any(feedback_page._escape(t) in none[0] for t in titles)
