@@ -7,7 +7,9 @@ Statuses: ``graded``; ``not submitted``; ``not graded`` (submitted, ``grade`` no
 stopped early still has the points of the parts whose answers came back.
 
 Beside those columns: ``late_by`` (hours past the student's deadline), ``penalty`` (points the
-late policy took off; ``score`` is before it) and one column per graded part.
+late policy takes off; ``score`` is before it), both against the deadlines and the policy as
+they are when the export runs (:func:`autograder.deadlines.late_for`, as every view computes
+them), and one column per graded part.
 ``--lms canvas|moodle`` writes the LMS's own import file instead (:mod:`autograder.lms`:
 only students with a grade, since a blank cell is a change in both LMSs).
 """
@@ -16,9 +18,10 @@ from __future__ import annotations
 
 import csv
 import io
+from datetime import UTC, datetime
 from pathlib import Path
 
-from . import registry
+from . import deadlines, registry
 from .course import Course, CourseError
 from .grading import load_result
 from .results import Result, Status
@@ -26,8 +29,8 @@ from .settings import MAX_MESSAGE_CHARS
 
 FIELDS = ["student", "assignment", "score", "max_score", "status"]
 #: After today's columns: hours late past the student's deadline (blank: no due date or no
-#: submission) and the points the late policy took off ``score`` (nbgrader's
-#: ``late_submission_penalty``), then one column per graded part (its grade id).
+#: submission) and the points the late policy takes off ``score``, both as of now, then one
+#: column per graded part (its grade id).
 LATE_FIELDS = ["late_by", "penalty"]
 
 
@@ -64,8 +67,11 @@ def status_text(result: Result | None, submitted: bool, in_gradebook: bool) -> s
     return f"{result.status}: {result.message}"[:MAX_MESSAGE_CHARS]
 
 
-def _scores(course: Course) -> dict[tuple[str, str], tuple[float, float, float | None]]:
-    """``(student, A) -> (score, penalty, seconds late or None)`` from nbgrader's gradebook."""
+def _scores(course: Course) -> dict[tuple[str, str], tuple[float, datetime | None]]:
+    """``(student, A) -> (score, submission time or None)`` from nbgrader's gradebook: the
+    score before any penalty, and the time of the version it holds. Its late penalty and
+    lateness are not read: they are the gradebook's record of grade time, and the export
+    says them against the deadlines of now (:func:`autograder.deadlines.late_for`)."""
     scores = {}
     with course.gradebook() as gb:
         for a in registry.names():
@@ -74,10 +80,8 @@ def _scores(course: Course) -> dict[tuple[str, str], tuple[float, float, float |
             except Exception:  # noqa: BLE001 - MissingEntry: not released yet
                 continue
             for sub in gb.assignment_submissions(a):
-                late = (sub.total_seconds_late if sub.timestamp is not None
-                        and sub.duedate is not None else None)
-                scores[(sub.student.id, a)] = (float(sub.score),
-                                               float(sub.late_submission_penalty or 0.0), late)
+                when = sub.timestamp.replace(tzinfo=UTC) if sub.timestamp else None  # naive UTC
+                scores[(sub.student.id, a)] = (float(sub.score), when)
     return scores
 
 
@@ -93,6 +97,7 @@ def _hours(seconds: float | None) -> str:
 def rows(course: Course) -> list[dict[str, str]]:
     """The export rows, sorted by student then assignment order."""
     scores = _scores(course)
+    dates = deadlines.load(course.root)  # read once: every row against the same deadlines
     handed_in = course.store.handed_in()
     out = []
     for student in course.students():
@@ -101,13 +106,17 @@ def rows(course: Course) -> list[dict[str, str]]:
             submitted = (a, student) in handed_in
             if not (released or submitted):
                 continue
-            score, penalty, late = scores.get((student, a), (None, 0.0, None))
+            score, when = scores.get((student, a), (None, None))
             result = load_result(course, a, student)
             status = status_text(result, submitted, score is not None)
+            late = (deadlines.late_for(course.root, a, student, when, score, dates)
+                    if score is not None else None)
             row = {"student": student, "assignment": a, "score": f"{score or 0.0:g}",
                    "max_score": f"{registry.get(a).max_score:g}", "status": status,
-                   "late_by": _hours(late) if score is not None else "",
-                   "penalty": f"{penalty:g}" if score is not None else ""}
+                   "late_by": _hours(late.late_by if late else None) if score is not None
+                   else "",
+                   "penalty": f"{late.penalty if late else 0.0:g}" if score is not None
+                   else ""}
             if result is not None and result.recorded:
                 row |= {p.grade_id: f"{p.points:g}" for p in result.parts}
             out.append(row)

@@ -4,13 +4,22 @@ accepts it.
 
 :func:`enqueue` finds each result the gradebook recorded for a student's latest version
 (``results.recorded``) and queues its score in ``lti_scores``: ``scoreGiven`` = score minus the
-late penalty (what the LMS files get, :func:`autograder.export.final_score`),
-``scoreMaximum``, ``activityProgress: Submitted``, ``gradingProgress: FullyGraded``,
-``timestamp`` = the hand-in's submission time, ``userId`` = the student's LTI ``sub``.
-:func:`post_due` posts what is due; a refusal or an unreachable platform is retried after
-5 s, 10 s, 20 s ... at most every :data:`MAX_BACKOFF` s, its sentence kept for the
+late penalty as the deadlines are now (:func:`autograder.deadlines.late_for`, as the export's
+LMS files compute it), ``scoreMaximum``, ``activityProgress: Submitted``, ``gradingProgress:
+FullyGraded``, ``timestamp`` = the hand-in's submission time, ``userId`` = the student's LTI
+``sub``. :func:`post_due` posts what is due; a refusal or an unreachable platform is retried
+after 5 s, 10 s, 20 s ... at most every :data:`MAX_BACKOFF` s, its sentence kept for the
 instructor's page. A newer score for the same line item and user supersedes a pending older
 one (AGS: a platform keeps the score with the latest timestamp).
+
+A due date moved, an extension granted or a late policy changed after a score was queued
+changes what it should be: :func:`enqueue` also recomputes the score queued last for each line
+item and user, and queues a corrected one when it differs. Its ``timestamp`` is the time of
+the correction (AGS: "when the score was modified in the tool"), at least a second after the
+one the platform has, since a platform keeps a score only when it is newer than the one it
+holds (Canvas refuses an older one; AGS 2.0: the platform must not update a result with a
+score whose timestamp is earlier than the one on record), so a correction sent with the
+submission's time again would be ignored.
 
 Caveat: a regrade of the same version carries the same timestamp; a platform that ignores a
 score no newer than the one it has (AGS 2.0, "timestamp") keeps the first grading's score.
@@ -21,8 +30,11 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass
+from datetime import UTC, datetime, timedelta
 
+from .. import deadlines
 from ..course import Course
+from ..utc import from_iso, iso
 
 MAX_BACKOFF = 600.0
 FIRST_BACKOFF = 5.0
@@ -48,18 +60,40 @@ def enqueue(course: Course) -> int:
     were queued. Only students linked to an LTI user are read: ``serve`` calls this every few
     seconds, and a course graded from LMS files has results of nobody else."""
     store = course.store
+    dates = deadlines.load(course.root)  # read once: one deadline for every score of a pass
     added = 0
     for r in store.results_to_post():
         current = store.current(r["assignment"], r["student"])
         if current is None or current.id != r["vid"]:  # an older version that finished late
             continue
-        given = round(max(0.0, float(r["score"]) - float(r["penalty"] or 0)), 6)
+        late = deadlines.late_for(course.root, r["assignment"], r["student"],
+                                  r["submitted_at"], float(r["score"]), dates)
+        given = late.given(float(r["score"]))
         for issuer, client_id, lineitem, sub in store.score_targets(r["assignment"],
                                                                     r["student"]):
             added += store.queue_score(r["id"], issuer, client_id, lineitem, sub,
                                        r["assignment"], r["student"], given,
                                        float(r["max_score"]), r["submitted_at"])
-    return added
+    return added + _corrected(course, dates)
+
+
+def _corrected(course: Course, dates: dict) -> int:
+    """Queue again each line item's last score whose value the deadlines of now change (see
+    the module docstring); how many."""
+    store = course.store
+    now = datetime.now(UTC)
+    changed = 0
+    for r in store.last_scores():
+        late = deadlines.late_for(course.root, r["assignment"], r["student"], r["submitted_at"],
+                                  float(r["score"]), dates)
+        given = late.given(float(r["score"]))
+        if given == r["score_given"]:
+            continue
+        # strictly newer than what the platform holds, else it keeps the old score
+        stamp = max(now.replace(microsecond=0), from_iso(r["timestamp"]) + timedelta(seconds=1))
+        store.requeue_score(r["id"], given, iso(stamp))
+        changed += 1
+    return changed
 
 
 def _service(conf, store, issuer: str, client_id: str, lineitem: str, scopes: list[str]):
@@ -111,7 +145,7 @@ def post_due(course: Course, now: float | None = None) -> tuple[int, int]:
             store.score_failed(row["id"], now + wait, _why(exc))
             continue
         sent += 1
-        store.score_sent(row["id"])
+        store.score_sent(row["id"], row["timestamp"])  # unless corrected meanwhile
     return sent, failed
 
 

@@ -129,9 +129,10 @@ class LtiRecords:
 
     def results_to_post(self) -> list[dict[str, Any]]:
         """Recorded results of students linked to an LTI user that have no score queued:
-        ``id, score, max_score, penalty, vid, assignment, student, submitted_at``."""
+        ``id, score, max_score, vid, assignment, student, submitted_at`` (the penalty is the
+        caller's to compute, from the deadlines of now)."""
         return [dict(r) for r in self._rows(
-            "SELECT r.id, r.score, r.max_score, r.penalty, v.id AS vid, v.assignment, "
+            "SELECT r.id, r.score, r.max_score, v.id AS vid, v.assignment, "
             "v.student, v.submitted_at FROM results r JOIN versions v ON v.id = r.version_id "
             "WHERE r.recorded = 1 AND v.student IN (SELECT student FROM lti_users) AND NOT "
             "EXISTS (SELECT 1 FROM lti_scores s WHERE s.result_id = r.id)")]
@@ -154,6 +155,28 @@ class LtiRecords:
                        "lineitem = ? AND sub = ? AND id < ?", (lineitem, sub, cur.lastrowid))
             return True
 
+    def last_scores(self) -> list[dict[str, Any]]:
+        """Per line item and user, the score queued last that is not superseded (what the
+        platform has, or is to get), with its result's ``score`` (before any penalty) and its
+        version's ``submitted_at``: ``id, assignment, student, score_given, timestamp, state,
+        score, submitted_at``."""
+        return [dict(r) for r in self._rows(
+            "SELECT s.id, s.assignment, s.student, s.score_given, s.timestamp, s.state, "
+            "r.score, v.submitted_at FROM lti_scores s JOIN (SELECT MAX(id) AS id FROM "
+            "lti_scores WHERE state != 'superseded' GROUP BY issuer, lineitem, sub) m "
+            "ON m.id = s.id JOIN results r ON r.id = s.result_id "
+            "JOIN versions v ON v.id = r.version_id")]
+
+    def requeue_score(self, score_id: int, given: float, timestamp: str) -> None:
+        """Queue score ``score_id`` again with ``given`` at ``timestamp`` (its result's score
+        changed: a due date moved), to be posted as a new score. One row per result and line
+        item (the table's key), so the row is the queue's entry, and the platform keeps the
+        history of what it was sent."""
+        with self.transaction() as db:
+            db.execute("UPDATE lti_scores SET score_given = ?, timestamp = ?, "
+                       "state = 'pending', attempts = 0, next_try = 0, last_error = '' "
+                       "WHERE id = ?", (given, timestamp, score_id))
+
     def scores_due(self, now: float) -> list[dict[str, Any]]:
         """Pending scores whose retry time has come, with their link's granted ``scopes``."""
         return [dict(r) for r in self._rows(
@@ -166,10 +189,13 @@ class LtiRecords:
             db.execute("UPDATE lti_scores SET attempts = attempts + 1, next_try = ?, "
                        "last_error = ? WHERE id = ?", (next_try, why, score_id))
 
-    def score_sent(self, score_id: int) -> None:
+    def score_sent(self, score_id: int, timestamp: str | None = None) -> None:
+        """Score ``score_id`` was accepted; with ``timestamp``, only if it is still the one
+        posted (not queued again meanwhile with a corrected score, which is then still due)."""
         with self.transaction() as db:
             db.execute("UPDATE lti_scores SET state = 'sent', attempts = attempts + 1, "
-                       "last_error = '', sent_at = ? WHERE id = ?", (now_iso(), score_id))
+                       "last_error = '', sent_at = ? WHERE id = ? AND (? IS NULL OR "
+                       "timestamp = ?)", (now_iso(), score_id, timestamp, timestamp))
 
     def lti_scores(self, assignment: str | None = None) -> list[dict[str, Any]]:
         """The queued scores (of ``assignment``, or all), newest first."""

@@ -26,6 +26,7 @@ import threading
 import time
 import uuid
 from dataclasses import dataclass, field
+from datetime import datetime
 from urllib.parse import urlencode
 
 import jwt
@@ -81,6 +82,11 @@ class User:
     custom: dict = field(default_factory=dict)
 
 
+def _instant(text: str) -> datetime:
+    """A score's ISO 8601 timestamp as an instant (``Z`` or an offset)."""
+    return datetime.fromisoformat(text.replace("Z", "+00:00"))
+
+
 class Platform:
     """The platform's state and its Starlette app (run with :meth:`start`)."""
 
@@ -95,6 +101,11 @@ class Platform:
         self.links: dict[str, dict] = {}  # link id -> {"title", "custom", "lineitem"}
         self.lineitems: dict[str, dict] = {}  # id -> line item JSON
         self.scores: list[dict] = []  # every score accepted, in order
+        #: (line item, user) -> the score the gradebook holds: as a real platform keeps one,
+        #: only a score newer than the one it has replaces it (AGS 2.0 "timestamp": it must
+        #: not update a result with an earlier timestamp; Canvas refuses those, Moodle ignores
+        #: one no newer), so a tool that corrects a score with an old timestamp is caught
+        self.results: dict[tuple[str, str], dict] = {}
         self.refuse_scores = 0  # answer the next N score posts with 503
         self.score_attempts = 0
         self.tokens: dict[str, set[str]] = {}  # access token -> scopes
@@ -351,6 +362,9 @@ class Platform:
         if body["userId"] not in {u.sub for u in self.users.values()}:
             return JSONResponse({"error": "unknown user"}, 400)
         self.scores.append({**body, "lineitem": item_id})
+        held = self.results.get((item_id, body["userId"]))
+        if held is None or _instant(body["timestamp"]) > _instant(held["timestamp"]):
+            self.results[(item_id, body["userId"])] = body
         return Response(status_code=204)
 
     def memberships(self, request: Request) -> Response:
