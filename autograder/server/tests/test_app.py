@@ -40,7 +40,7 @@ from starlette.applications import Starlette
 from starlette.exceptions import StarletteDeprecationWarning
 
 import autograder.store
-from autograder import deadlines, identity, registry
+from autograder import deadlines, feedback_page, identity, registry
 from autograder.course import Course
 from autograder.policy import Policy, policy, set_policy
 from autograder.protocol import PartResult
@@ -1188,6 +1188,40 @@ def test_an_extension_keeps_its_student_before_the_due_date(site: Site) -> None:
     assert _sub(site, "bob", bob_v)["feedback_url"] == f"/submissions/{bob_v}/feedback"
     assert site.session(site.token("bob")).client.get(
         f"/submissions/{bob_v}/feedback").status_code == 200
+
+
+def test_a_kept_page_and_the_api_follow_a_deadline_moved_after_grading(site: Site) -> None:
+    """The page kept at grade time said "on time"; shown after the due date moved before the
+    hand-in it says late, and after an extension to the hand-in on time again, as the API
+    does, with no regrade (the fast tier of ``test_late_views.py``)."""
+    deadlines.set_policy(site.course, deadlines.LatePolicy("percent", per_day=10, cap=30))
+    vid = accepted(api_hand_in(site.client, site.token("ann"), A, own(site.course, A, "ann")))
+    submitted = deadlines.parse_time(site.course.store.version(vid).submitted_at)
+    deadlines.set_due(site.course, A, iso(submitted))  # exactly at the due instant: on time
+    kept = feedback_page.late_html(f"Submitted {iso(submitted)}; the due date was "
+                                   f"{iso(submitted)}: on time.")
+    grade(site.course, vid, feedback=f"<!doctype html><p>report</p>{kept}<p>cells</p>")
+    url, token = f"/submissions/{vid}/feedback", bearer(site.token("ann"))
+
+    def shown() -> tuple[str, Any, Any]:
+        page = site.client.get(url, headers=token)
+        assert page.status_code == 200 and page.text.endswith("<p>cells</p>"), page.text
+        sentence = re.search(r"<strong>Submission time\.</strong> ([^<]*)", page.text)[1]
+        sub = _sub(site, "ann", vid)
+        return html.unescape(sentence), sub["late_by"], sub["penalty"]
+
+    assert shown() == (f"Submitted {iso(submitted)}; the due date was {iso(submitted)}: on "
+                       "time.", 0.0, 0.0)
+    early = submitted - timedelta(seconds=1)
+    deadlines.set_due(site.course, A, iso(early))
+    sentence, late_by, penalty = shown()
+    off = round(sum(POINTS) * 10 / 100, 6)  # 10 % of the score: one day started
+    assert (late_by, penalty) == (1.0, off)
+    assert f"the due date was {iso(early)}: late by 1 s." in sentence
+    assert sentence.endswith(f"; {off:g} points off.")
+    deadlines.extend(site.course, A, "ann", iso(submitted))
+    assert shown() == (f"Submitted {iso(submitted)}; your extension was {iso(submitted)}: on "
+                       "time.", 0.0, 0.0)
 
 
 def test_policy_none_hides_the_score_before_the_due_date(site: Site) -> None:

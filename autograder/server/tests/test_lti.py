@@ -10,6 +10,7 @@ import re
 import shutil
 import time
 import warnings
+from datetime import timedelta
 from pathlib import Path
 from urllib.parse import parse_qs, urlsplit
 
@@ -17,7 +18,7 @@ import pytest
 import requests
 from starlette.exceptions import StarletteDeprecationWarning
 
-from autograder import registry, roster
+from autograder import deadlines, registry, roster
 from autograder.course import Course, CourseError
 from autograder.handin import submit
 from autograder.lti import people, scores, tool
@@ -325,6 +326,42 @@ def test_a_newer_version_supersedes_a_pending_score(tool_site, platform):
     assert scores.enqueue(course) == 1
     states = [(s.score_given, s.state) for s in scores.scores(course, A)]
     assert states == [(6.0, "pending"), (3.0, "superseded")]
+
+
+def test_a_due_date_moved_after_a_score_was_sent_sends_the_corrected_one(tool_site, platform):
+    """The platform keeps a score only when it is newer than the one it holds (as a real one
+    does): the correction goes with a later timestamp, each way the deadline moves."""
+    course, client = tool_site
+    assert launch(client, platform, "ann").status_code == 303
+    vid = _graded_hand_in(course, "ann")  # 3 of 6, handed in now
+    deadlines.set_policy(course, deadlines.LatePolicy("percent", per_day=10, cap=30))
+    submitted = deadlines.parse_time(course.store.version(vid).submitted_at)
+    deadlines.set_due(course, A, deadlines.iso(submitted))  # exactly at it: on time
+    assert scores.enqueue(course) == 1 and scores.post_due(course) == (1, 0)
+    key = (platform.links[LINK]["lineitem"], "a1f0")
+    first = platform.results[key]
+    assert first["scoreGiven"] == 3.0
+    deadlines.set_due(course, A, deadlines.iso(submitted - timedelta(seconds=1)))
+    assert scores.enqueue(course) == 1 and scores.enqueue(course) == 0  # once per change
+    assert scores.post_due(course) == (1, 0)
+    late = platform.results[key]
+    assert late["scoreGiven"] == pytest.approx(3.0 * 0.9)  # one day started: 10 % off
+    assert deadlines.parse_time(late["timestamp"]) > deadlines.parse_time(first["timestamp"])
+    deadlines.extend(course, A, "ann", deadlines.iso(submitted))  # back on time
+    assert scores.enqueue(course) == 1 and scores.post_due(course) == (1, 0)
+    assert platform.results[key]["scoreGiven"] == 3.0
+    assert [s.state for s in scores.scores(course, A)] == ["sent"]  # one row, sent again
+
+
+def test_a_correction_queued_while_the_old_score_was_posted_is_still_due(tool_site, platform):
+    course, client = tool_site
+    assert launch(client, platform, "ann").status_code == 303
+    _graded_hand_in(course, "ann")
+    scores.enqueue(course)
+    posted = scores.scores(course, A)[0]
+    course.store.requeue_score(posted.id, 2.0, "2099-01-01T00:00:00Z")  # a correction, meanwhile
+    course.store.score_sent(posted.id, posted.timestamp)  # the old score's answer arrives
+    assert scores.scores(course, A)[0].state == "pending"
 
 
 # ---------------------------------------------------------------------- NRPS, commands
