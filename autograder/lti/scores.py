@@ -16,10 +16,10 @@ A due date moved, an extension granted or a late policy changed after a score wa
 changes what it should be: :func:`enqueue` also recomputes the score queued last for each line
 item and user, and queues a corrected one when it differs. Its ``timestamp`` is the time of
 the correction (AGS: "when the score was modified in the tool"), at least a second after the
-one the platform has, since a platform keeps a score only when it is newer than the one it
-holds (Canvas refuses an older one; AGS 2.0: the platform must not update a result with a
-score whose timestamp is earlier than the one on record), so a correction sent with the
-submission's time again would be ignored.
+one sent before: a platform keeps a score only when it is newer than what it holds (Canvas
+answers 400 to a timestamp before its result's last update, ``verify_valid_timestamp`` in
+``app/controllers/lti/ims/scores_controller.rb``), so a correction sent with the submission's
+time again would be refused.
 
 Caveat: a regrade of the same version carries the same timestamp; a platform that ignores a
 score no newer than the one it has (AGS 2.0, "timestamp") keeps the first grading's score.

@@ -102,9 +102,9 @@ class Platform:
         self.lineitems: dict[str, dict] = {}  # id -> line item JSON
         self.scores: list[dict] = []  # every score accepted, in order
         #: (line item, user) -> the score the gradebook holds: as a real platform keeps one,
-        #: only a score newer than the one it has replaces it (AGS 2.0 "timestamp": it must
-        #: not update a result with an earlier timestamp; Canvas refuses those, Moodle ignores
-        #: one no newer), so a tool that corrects a score with an old timestamp is caught
+        #: only a score newer than the one it has replaces it (Canvas answers 400 to one
+        #: dated before its result's last update), so a tool that corrects a score with an
+        #: old timestamp is caught
         self.results: dict[tuple[str, str], dict] = {}
         self.refuse_scores = 0  # answer the next N score posts with 503
         self.score_attempts = 0
