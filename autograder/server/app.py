@@ -5,13 +5,19 @@ Every response carries the security headers of :data:`SECURITY_HEADERS` (a CSP t
 only the server's own scripts and styles); pages that show what a student's notebook produced
 (feedback, a release's 3D scene) are served under :data:`SANDBOXED_CSP` instead: a sandbox
 with no origin, so nothing in them can read the session or call the API.
+
+Faults degrade and recover: a full disk answers every write 507 with a sentence (one handler
+for :class:`~autograder.store.StoreFull`, wherever it is raised) while reads keep working (the
+server holds one store connection open, :meth:`~autograder.store.Store.kept_open`); the workers
+pause and resume by themselves. ``/healthz`` (:func:`.health.healthz`) answers 503 while anything
+stops grading. At start, the files a killed process left are swept and counted in the log.
 """
 
 from __future__ import annotations
 
 import contextlib
+import logging
 from collections.abc import AsyncIterator
-from dataclasses import dataclass
 from pathlib import Path
 
 from jinja2 import Environment, FileSystemLoader, select_autoescape
@@ -29,55 +35,22 @@ from starlette.templating import Jinja2Templates
 from ..course import Course
 from ..execution import Limits
 from ..identity import derived_key
-from ..settings import MAX_SUBMISSION_BYTES
+from ..settings import MAX_SUBMISSION_BYTES, MIN_FREE_BYTES, SESSION_SECONDS
+from ..store import OperationalError, StoreFull, no_room
+from . import api, instructor, lti, student
+from .base import (
+    MAX_BODY_BYTES,
+    SECURITY_HEADERS,
+    STORE_FULL,
+    Problem,
+    Server,
+    server,
+    wants_json,
+)
 from .workers import Workers
 
+log = logging.getLogger("autograder.server")
 HERE = Path(__file__).parent
-#: A hand-in's request body: the notebook (at most MAX_SUBMISSION_BYTES) and the form's
-#: few small fields.
-MAX_BODY_BYTES = MAX_SUBMISSION_BYTES + 64 * 1024
-SECURITY_HEADERS = {
-    "content-security-policy": "default-src 'none'; script-src 'self'; style-src 'self'; "
-                               "img-src 'self' data:; form-action 'self'; "
-                               "frame-ancestors 'none'; base-uri 'none'",
-    "x-content-type-options": "nosniff",
-    "referrer-policy": "no-referrer",  # a login link's token never leaves in a Referer
-    "x-frame-options": "DENY",
-    "cross-origin-opener-policy": "same-origin",
-}
-#: Feedback pages and release files: their inline scripts run (the 3D viewer), in a sandbox
-#: without an origin, with no network.
-SANDBOXED_CSP = ("sandbox allow-scripts; default-src 'none'; script-src 'unsafe-inline'; "
-                 "style-src 'unsafe-inline'; img-src data: blob:; font-src data:; "
-                 "frame-src 'self'; child-src 'self'; frame-ancestors 'none'")
-
-
-class Problem(HTTPException):
-    """A request refused with one sentence (shown on the page, or as ``{"error": ...}``)."""
-
-    def __init__(self, status: int, sentence: str, headers: dict | None = None) -> None:
-        super().__init__(status_code=status, detail=sentence, headers=headers)
-
-
-@dataclass
-class Server:
-    """What the routes share (``request.app.state.server``)."""
-
-    course: Course
-    workers: Workers
-    templates: Jinja2Templates
-    base_url: str
-    draining: bool = False
-
-
-def server(request: Request) -> Server:
-    return request.app.state.server
-
-
-def wants_json(request: Request) -> bool:
-    return request.url.path.startswith("/api/")
-
-
 async def _problem(request: Request, exc: Exception) -> Response:
     status = getattr(exc, "status_code", 500)
     sentence = str(getattr(exc, "detail", "")) or "Something went wrong."
@@ -89,6 +62,19 @@ async def _problem(request: Request, exc: Exception) -> Response:
     return server(request).templates.TemplateResponse(
         request, "problem.html", {"status": status, "sentence": sentence},
         status_code=status, headers=headers)
+
+
+async def _store_full(request: Request, exc: Exception) -> Response:
+    """507 with :data:`STORE_FULL` for a write that found no room (a hand-in, a sign-in that
+    stores a token, a form, an LTI launch): nothing of it was stored, so it may be repeated.
+    An OSError of ENOSPC or EDQUOT (a course file written outside the store: deadlines, a
+    policy) and SQLite's bare "disk I/O error" when the disk is (nearly) full count too (see
+    :func:`~autograder.store.no_room`); any other OSError or error of SQLite stays a 500."""
+    if not isinstance(exc, StoreFull) and not no_room(exc, server(request).course.root,
+                                                       MIN_FREE_BYTES):
+        raise exc
+    log.error("%s %s refused, the disk is full: %s", request.method, request.url.path, exc)
+    return await _problem(request, Problem(507, STORE_FULL))
 
 
 class SecurityHeaders:
@@ -135,11 +121,34 @@ def _templates() -> Jinja2Templates:
     return Jinja2Templates(env=env)
 
 
+def _start_up(course: Course) -> None:
+    """What a start does before the workers: sweep what a killed process left (counted in the
+    log), and make nbgrader's master releases once, before workers race to them. Neither
+    stops a start on a full disk: the workers make a master when they need it, and the
+    server must come up to say what is wrong."""
+    from ..registry import names
+
+    try:
+        orphans, temporaries = course.store.sweep_leftovers()
+    except OSError as exc:
+        log.warning("could not sweep the leftovers of a stopped process: %s", exc)
+    else:
+        log.info("swept %d version files no row names and %d unfinished temporary files",
+                 orphans, temporaries)
+    for name in names():
+        if course.roster(name):
+            try:
+                course.ensure_master(name)
+            except Exception as exc:  # noqa: BLE001 - a worker tries again when it grades
+                if not no_room(exc, course.root, MIN_FREE_BYTES):
+                    raise
+                log.error("no room for nbgrader's master release of %s: %s", name, exc)
+
+
 def create_app(course: Course, *, workers: int = 2, sandbox: bool = True,
                base_url: str = "http://127.0.0.1:8000", limits: Limits | None = None,
                poll: float = 1.0, drain_seconds: float = 60.0) -> Starlette:
     """The course server of ``course`` (its ``workers`` grading threads start with it)."""
-    from . import api, instructor, lti, student
 
     pool = Workers(course, workers, sandbox=sandbox, limits=limits, poll=poll)
     poster = lti.ScorePoster(course, poll=2.0)
@@ -147,17 +156,14 @@ def create_app(course: Course, *, workers: int = 2, sandbox: bool = True,
 
     @contextlib.asynccontextmanager
     async def lifespan(app: Starlette) -> AsyncIterator[None]:
-        from ..registry import names
-
-        for name in names():  # nbgrader's master release, once, before workers race to it
-            if course.roster(name):
-                course.ensure_master(name)
-        pool.start()
-        poster.start()
-        yield
-        state.draining = True
-        pool.drain(drain_seconds)
-        poster.stop()
+        with course.store.kept_open():  # reads go on when the disk is full (see kept_open)
+            _start_up(course)
+            pool.start()
+            poster.start()
+            yield
+            state.draining = True
+            pool.drain(drain_seconds)
+            poster.stop()
 
     secret = derived_key(course.seed, "session").hex()
     app = Starlette(
@@ -166,8 +172,10 @@ def create_app(course: Course, *, workers: int = 2, sandbox: bool = True,
         middleware=[Middleware(SecurityHeaders),
                     Middleware(SessionMiddleware, secret_key=secret, session_cookie="session",
                                same_site="lax", https_only=base_url.startswith("https://"),
-                               max_age=14 * 24 * 3600)],
-        exception_handlers={HTTPException: _problem, Exception: _problem},
+                               max_age=SESSION_SECONDS)],
+        exception_handlers={HTTPException: _problem, StoreFull: _store_full,
+                            OperationalError: _store_full, OSError: _store_full,
+                            Exception: _problem},
         lifespan=lifespan,
     )
     app.state.server = state

@@ -29,8 +29,9 @@ from ..course import CourseError
 from ..identity import current, has_instructor_token, new_instructor_token, student_token
 from ..lti import people, tool
 from ..lti.adapters import OnceNonceSession, StoreLaunchData, connector_class
+from ..store import StoreFull
 from . import auth
-from .app import Problem, server
+from .base import Problem, server
 
 CLAIM = "https://purl.imsglobal.org/spec/lti/claim/"
 AGS_CLAIM = "https://purl.imsglobal.org/spec/lti-ags/claim/endpoint"
@@ -175,7 +176,7 @@ def _checked(fn, *args):
 
     try:
         return fn(*args)
-    except Problem:
+    except (Problem, StoreFull):  # a full disk is the app's 507, not a refused launch
         raise
     except CourseError as exc:
         raise Problem(400 if "key pair" not in str(exc) else 503, str(exc)) from None
@@ -307,7 +308,7 @@ def _land_learner(request: Request, srv, message, claims: dict, assignment: str,
         with _release_lock:
             course.release(assignment, [student])
     student_token(course.store, course.seed, student)  # a token generation to sign in with
-    auth.log_in(request, current(course.store, "student", student))
+    auth.log_in(request, current(course.store, "student", student), via="lti")
     return RedirectResponse(f"/assignments/{assignment}/history", status_code=303)
 
 
@@ -315,7 +316,7 @@ def _sign_in_instructor(request: Request, srv) -> None:
     store = srv.course.store
     if not has_instructor_token(store):
         new_instructor_token(store)  # never printed: the instructor can rotate one later
-    auth.log_in(request, current(store, "instructor"))
+    auth.log_in(request, current(store, "instructor"), via="lti")
 
 
 def _picker(request: Request, srv, launch_id: str) -> Response:

@@ -15,7 +15,7 @@ from starlette.routing import Route
 from .. import registry
 from ..identity import Identity, resolve
 from . import auth, views
-from .app import MAX_BODY_BYTES, SANDBOXED_CSP, Problem, server
+from .base import MAX_BODY_BYTES, SANDBOXED_CSP, Problem, server
 from .handins import receive
 from .workers import version_page
 
@@ -65,7 +65,7 @@ def login(request: Request) -> Response:
 
 
 def logout(request: Request) -> Response:
-    request.session.clear()
+    auth.log_out(request)
     return RedirectResponse("/signed-out", status_code=303)
 
 
