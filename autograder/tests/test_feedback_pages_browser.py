@@ -34,7 +34,7 @@ from bs4 import BeautifulSoup
 
 from autograder import checks, deadlines, feedback, grading, registry
 from autograder.course import Course
-from autograder.feedback_page import hint_of
+from autograder.feedback_page import LATE_ID, hint_of, with_lateness
 from autograder.protocol import Variant, fmt
 from autograder.results import Result, Status
 from book.tests.axe import axe_path
@@ -435,10 +435,14 @@ def test_a_before_due_page_holds_no_key_value_and_no_hidden_pose(pages, a):
         assert named & secret <= after, f"{a}: the search misses the key values it shows"
 
 
-def _split(html: str) -> tuple[list[str], list[str], int, str]:
+def _split(html: str) -> tuple[list[str], list[str], int, str, str]:
     """A page as (the report's sentence column, each test cell's line, the drawings, the
-    rest): the rest is what no level changes."""
+    rest, the submission-time sentence): the rest is what no level changes (the sentence is
+    the deadline's when the page was made)."""
     soup = BeautifulSoup(html, "html.parser")
+    late = soup.find(id=LATE_ID)
+    when = " ".join(late.get_text().split())
+    late.clear()
     report = soup.find("h2", id="Grading-report").find_parent(class_="text_cell_render")
     column = []
     for row in report.select("table tbody tr"):
@@ -452,7 +456,7 @@ def _split(html: str) -> tuple[list[str], list[str], int, str]:
     drawings = soup.select(".output_area:has(figure.feedback-drawing, figure.meshcat-scene)")
     for area in drawings:
         area.decompose()
-    return column, lines, len(drawings), re.sub(r">\s+<", "><", str(soup))
+    return column, lines, len(drawings), re.sub(r">\s+<", "><", str(soup)), when
 
 
 @pytest.mark.parametrize("a", ASSIGNMENTS)
@@ -477,6 +481,10 @@ def test_before_and_after_due_pages_differ_exactly_as_the_policy_says(pages, a):
     assert hints[2] == 0 and full[2] >= 1  # drawings at the full level only
     assert hints[0] != full[0]  # bob is wrong somewhere: the levels say it differently
     assert hints[3] == full[3]
+    # each page says the deadline of when it was made: none yet, then the one just past
+    due = deadlines.due_of(pages.course.root, a, "bob")
+    assert hints[4].endswith("(no due date).") and "due date was" not in hints[4], hints[4]
+    assert f"; the due date was {deadlines.iso(due)}: " in full[4], full[4]
 
 
 # ---------------------------------------------------------------- accessibility, phones
@@ -601,10 +609,18 @@ def test_the_server_shows_the_hints_page_of_a_version_and_keeps_it(pages):
     kept = workers.version_page(course, version, "hints")
     path = course.root / kept
     assert kept.endswith(f"{version.id}.hints.{course.store.result(version.id).job_id}.html")
-    assert path.read_text(encoding="utf-8") == page_of(pages, a, "hints").read_text("utf-8")
+    # the page ``feedback`` wrote before the due date, but made now: against the due date of
+    # now (which the server rewrites at each request anyway)
+    assert _unsaid(path) == _unsaid(page_of(pages, a, "hints"))
+    assert "the due date was" in path.read_text(encoding="utf-8")
     made = path.stat().st_mtime_ns
     assert workers.version_page(course, version, "hints") == kept
     assert path.stat().st_mtime_ns == made  # kept, not made again
     assert views.submission(course, version, "hints").feedback_url is not None
     full = course.root / workers.version_page(course, version, "full")
-    assert full.read_text(encoding="utf-8") == page_of(pages, a, "full").read_text("utf-8")
+    assert _unsaid(full) == _unsaid(page_of(pages, a, "full"))
+
+
+def _unsaid(page: Path) -> str:
+    """A page without its submission-time sentence (the deadline of when it was made)."""
+    return with_lateness(page.read_text(encoding="utf-8"), "")
