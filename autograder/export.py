@@ -21,7 +21,8 @@ import io
 from datetime import UTC, datetime
 from pathlib import Path
 
-from . import deadlines, registry
+from . import deadlines, registry, roster
+from . import lms as lms_files
 from .course import Course, CourseError
 from .grading import load_result
 from .results import Result, Status
@@ -123,19 +124,6 @@ def rows(course: Course) -> list[dict[str, str]]:
     return out
 
 
-def final_score(row: dict[str, str]) -> float | None:
-    """What the LMS gets: ``score - penalty``, or None when there is no grade to send.
-
-    >>> final_score({"status": "graded", "score": "6", "penalty": "1.2"})
-    4.8
-    >>> final_score({"status": "not submitted", "score": "0", "penalty": ""}) is None
-    True
-    """
-    if row["penalty"] == "" or row["status"].startswith(("not recorded", "missing from")):
-        return None  # no gradebook entry, or one that is not this grading's
-    return round(float(row["score"]) - float(row["penalty"] or 0), 6)
-
-
 def write_csv(course: Course, path: Path | None, lms: str | None = None) -> str:
     """The CSV text (``lms``: ``"canvas"`` or ``"moodle"``'s import file, see
     :func:`write_lms`); also written to ``path`` when given."""
@@ -157,9 +145,6 @@ def write_lms(course: Course, path: Path | None, lms: str, assignments: list[str
     """The LMS's grade import file (:mod:`autograder.lms`) of ``assignments`` (default: all
     released), and a sentence per student left out; the file is written to ``path`` when
     given. ``canvas_column`` and ``template`` are Canvas's, ``moodle_map`` Moodle's."""
-    from . import lms as lms_files
-    from . import roster
-
     for a in assignments or []:
         registry.get(a)
     if lms != "canvas" and (canvas_column or template):

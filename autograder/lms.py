@@ -1,7 +1,7 @@
 """Grade files an LMS imports as they are: Canvas's gradebook CSV and Moodle's grade CSV.
 
 Each holds what the LMS should record, ``score - penalty`` (see
-:func:`autograder.export.final_score`), for the students who have a grade.
+:func:`final_score`), for the students who have a grade.
 
 **A blank cell is not "unchanged" in either LMS**, so no file holds one:
 
@@ -60,7 +60,6 @@ import re
 from pathlib import Path
 
 from .course import CourseError
-from .export import final_score
 
 CANVAS_FIELDS = ["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
 MOODLE_FIELDS = ["Username", "Email address", "ID number", "Full name"]
@@ -70,6 +69,19 @@ MOODLE_KEYS = {"email": ("Email address", "email"), "idnumber": ("ID number", "s
                "username": ("Username", "student")}
 _TITLE_AND_ID = re.compile(r"\A(.*)\s\((\d+)\)\Z", re.S)  # Assignment.title_and_id
 _MUTED = re.compile(r"^\s*(Muted|Manual Posting.*)?\s*$", re.I)
+
+
+def final_score(row: dict[str, str]) -> float | None:
+    """What the LMS gets: ``score - penalty``, or None when there is no grade to send.
+
+    >>> final_score({"status": "graded", "score": "6", "penalty": "1.2"})
+    4.8
+    >>> final_score({"status": "not submitted", "score": "0", "penalty": ""}) is None
+    True
+    """
+    if row["penalty"] == "" or row["status"].startswith(("not recorded", "missing from")):
+        return None  # no gradebook entry, or one that is not this grading's
+    return round(float(row["score"]) - float(row["penalty"] or 0), 6)
 
 
 def _grades(rows: list[dict[str, str]]) -> tuple[list[str], dict[str, str], dict, dict]:
