@@ -16,6 +16,7 @@ A result file with ``recorded: false`` marks a submission checked but not yet in
 from __future__ import annotations
 
 import base64
+import functools
 import hashlib
 import json
 import logging
@@ -35,6 +36,7 @@ from . import checks, deadlines, notebooks, registry
 from .course import Course, CourseError, write_bytes, write_json
 from .deadlines import STAMP_FORMAT
 from .execution import Limits, RunResult, SandboxUnavailable, require_sandbox, run_notebook
+from .execution.exports import figure_export
 from .protocol import PartResult, Plan, Variant
 from .results import CellRecord, Result, Status
 from .settings import (
@@ -55,12 +57,9 @@ WAIT_POLL_SECONDS = 0.25
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 #: Export names of the figures: ``__figure:<answer cell grade id>``.
 FIGURE_PREFIX = "__figure:"
-_FIGURE_EXPORT = (
-    "import io as __io, base64 as __b64\n"
-    "__buf = __io.BytesIO()\n"
-    "{name}.savefig(__buf, format='png', dpi=60)\n"
-    f"__b64.b64encode(__buf.getvalue()).decode() if __buf.tell() < {MAX_FIGURE_BYTES} else None"
-)
+#: Export source of a figure, by its variable: the kernel's side is
+#: :func:`autograder.execution.kernel_side.figure_png`.
+_FIGURE_EXPORT = functools.partial(figure_export, limit=MAX_FIGURE_BYTES)
 
 
 @dataclass
@@ -85,7 +84,7 @@ class Grading:
         if self.plan is None:
             return None
         figures = registry.get(self.variant.assignment).figures
-        return {**self.plan.exports, **{FIGURE_PREFIX + gid: _FIGURE_EXPORT.format(name=name)
+        return {**self.plan.exports, **{FIGURE_PREFIX + gid: _FIGURE_EXPORT(name)
                                         for gid, name in figures.items()}}
 
 

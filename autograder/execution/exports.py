@@ -12,7 +12,7 @@ Examples
 >>> print(code.splitlines()[-1])
 __ag_value_n1 = math.pi / 2
 >>> expr
-'__ag_dump_n1(__ag_value_n1)'
+'__ag_dump_n1(__ag_value_n1, 0)'
 >>> parse_value(repr('{"q": [1.5, NaN]}'), 1000)
 {'q': [1.5, nan]}
 >>> export_request("x = 1", nonce="n1")
@@ -24,8 +24,10 @@ ValueError: an export's last line must be an expression, got Assign
 from __future__ import annotations
 
 import ast
+import functools
 import json
 import threading
+from pathlib import Path
 from typing import Any
 
 #: Held around every ast.parse in the grader's process: CPython 3.11's conversion to Python
@@ -34,22 +36,74 @@ from typing import Any
 #: recursion depth mismatch".
 AST_LOCK = threading.Lock()
 
-# Runs inside the kernel, defined in the export's own cell. numpy values are the usual answer
-# types, so they are turned into lists/scalars; anything else that is not JSON is refused. A
-# value over the limit is refused there too, so that an honest huge answer gets a clear error
-# instead of a reply too large for the grader's sockets (the grader checks the size again).
-_DUMP = """
-def __ag_dump_{nonce}(value):
-    import json
-    def plain(o):
-        if type(o).__module__ == "numpy" and hasattr(o, "tolist"):
-            return o.tolist()
-        raise TypeError(f"a {{type(o).__name__}} is not JSON-plain data")
-    text = json.dumps(value, allow_nan=True, default=plain)
-    if {limit} and len(text.encode("utf-8", "replace")) > {limit}:
-        raise ValueError("the value is larger than {limit} bytes of JSON")
-    return text
-"""
+#: The module whose functions run inside the kernel (read from its file, never imported there).
+KERNEL_SIDE = "kernel_side.py"
+
+
+@functools.cache
+def kernel_function(function: str) -> str:
+    """The code of :mod:`.kernel_side`'s top-level ``function``, read from its file, without
+    its docstring and comments.
+
+    The kernel runs it once per export, and it reads, compiles and keeps in its history each
+    cell's text: with its documentation the dumper's cell took 0.81 ms there, without it
+    0.67 ms, what the code took as a string (IPython's shell, in-process). The syntax tree is
+    the file's, so the code is the code the tests exercise.
+
+    Read, not imported, and found only when called: this module travels in practice notebooks
+    (for :data:`AST_LOCK`), where it has no ``__file__`` and its folder no kernel_side.py, and
+    nothing calls this there.
+
+    Raises
+    ------
+    LookupError
+        When the file does not define ``function`` exactly once at its top level.
+
+    Examples
+    --------
+    >>> print(kernel_function("dump_json").splitlines()[0])
+    def dump_json(value, limit):
+    """
+    path = Path(__file__).with_name(KERNEL_SIDE)
+    with AST_LOCK:
+        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    found = [node for node in tree.body
+             if isinstance(node, ast.FunctionDef) and node.name == function]
+    if len(found) != 1 or found[0].decorator_list:
+        raise LookupError(f"{path} must define {function}() once, undecorated, at its top "
+                          f"level to ship it (found {len(found)})")
+    node = found[0]
+    if ast.get_docstring(node, clean=False) is not None:
+        node.body = node.body[1:] or [ast.Pass()]
+    return ast.unparse(node)
+
+
+def defined_as(function: str, name: str) -> str:
+    """:func:`kernel_function` ``function``'s source with the function renamed ``name``.
+
+    The ``def`` line's name is the one thing changed (the values of a run are the call's
+    arguments, never spliced into the code).
+
+    >>> print(defined_as("figure_png", "__ag_png").splitlines()[0])
+    def __ag_png(figure, limit):
+    """
+    source = kernel_function(function)
+    head = f"def {function}("
+    if not source.startswith(head) or not name.isidentifier():
+        raise ValueError(f"cannot define {function}() as {name!r}")
+    return f"def {name}(" + source[len(head):]
+
+
+def figure_export(figure: str, limit: int) -> str:
+    """Export source whose value is the figure ``figure`` (its variable, or an expression) as
+    base64 PNG, None when ``limit`` bytes or more: :func:`.kernel_side.figure_png`, defined in
+    the export's cell, called on it.
+
+    >>> figure_export("fig", 1000).splitlines()[-1]
+    '__ag_figure_png(fig, 1000)'
+    """
+    call = f"__ag_figure_png({figure}, {int(limit)})"
+    return defined_as("figure_png", "__ag_figure_png") + "\n" + call
 
 
 def check_source(name: str, source: str) -> None:
@@ -80,10 +134,11 @@ def export_request(source: str, *, nonce: str, limit: int = 0) -> tuple[str, str
     assert isinstance(last, ast.Expr)
     target = ast.Name(id=f"__ag_value_{nonce}", ctx=ast.Store())
     tree.body[-1] = ast.Assign(targets=[target], value=last.value, lineno=last.lineno)
-    code = _DUMP.format(nonce=nonce, limit=int(limit)) + ast.unparse(
-        ast.fix_missing_locations(tree)
-    )
-    return code, f"__ag_dump_{nonce}(__ag_value_{nonce})"
+    # The dumper is defined in the export's own cell, under a per-run name no student's code
+    # can have taken (kernel_side.dump_json, renamed).
+    dump = f"__ag_dump_{nonce}"
+    code = defined_as("dump_json", dump) + "\n" + ast.unparse(ast.fix_missing_locations(tree))
+    return code, f"{dump}(__ag_value_{nonce}, {int(limit)})"
 
 
 def parse_value(text_plain: object, limit: int) -> Any:
