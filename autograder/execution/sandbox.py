@@ -20,13 +20,16 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import json
 import os
 import secrets
 import shutil
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
+from . import probe
 from .results import Limits
 
 #: Environment variable naming the bwrap executable (tests point it at a broken one).
@@ -239,27 +242,18 @@ def kernel_argv(
     return bwrap_args(bwrap or bwrap_path(), limits, ipc_dir) + ["--"] + drop + limited
 
 
-_PROBE = """
-import importlib.util, os, socket, sys
-bad = [n for n in {packages!r} if importlib.util.find_spec(n) is not None]
-if bad:
-    sys.exit("the project's packages are importable inside the sandbox: " + ", ".join(bad))
-if importlib.util.find_spec("ipykernel") is None:
-    sys.exit("ipykernel is not importable inside the sandbox")
-if os.getuid() == 0:
-    sys.exit("the kernel would run as root")
-for hidden in {hidden!r}:
-    if os.path.lexists(hidden):
-        sys.exit("the sandbox shows " + hidden)
-try:
-    socket.create_connection(("127.0.0.1", 9), timeout=1)
-except OSError:
-    pass
-else:
-    sys.exit("the sandbox reaches the network")
-open(os.path.join(os.getcwd(), "probe"), "w").close()
-print("sandbox-ok")
-"""
+def probe_argv(packages: list[str] | tuple[str, ...], hidden: list[str]) -> list[str]:
+    """The command that runs :mod:`.probe` with ``packages`` and ``hidden``: its source, read
+    from its file (the sandbox hides this package), and its parameters as one JSON argument,
+    never spliced into the code.
+
+    >>> argv = probe_argv(("autograder",), ["/home/x"])
+    >>> argv[1], argv[3]
+    ('-c', '{"packages": ["autograder"], "hidden": ["/home/x"]}')
+    """
+    source = Path(probe.__file__).read_text(encoding="utf-8")
+    given = json.dumps({"packages": list(packages), "hidden": list(hidden)})
+    return [sys.executable, "-c", source, given]
 
 
 def _hidden_paths(limit: int = 40) -> list[str]:
@@ -297,10 +291,9 @@ def _probe(bwrap: str) -> tuple[bool, str]:
             # The probe's own socket directory is bound inside on purpose: when the grader runs
             # from the temp directory (cwd /tmp) it is listed among the cwd's entries.
             hidden = [path for path in _hidden_paths() if not _under(path, tmp)]
-            code = _PROBE.format(packages=PROJECT_PACKAGES, hidden=hidden)
             try:
                 argv = kernel_argv(
-                    [sys.executable, "-c", code],
+                    probe_argv(PROJECT_PACKAGES, hidden),
                     Limits(),
                     sandbox=True,
                     uid=uid,
@@ -316,7 +309,7 @@ def _probe(bwrap: str) -> tuple[bool, str]:
                 return False, f"bwrap could not be run: {exc}"
     finally:
         release_uid(uid)
-    if done.returncode == 0 and done.stdout.strip() == "sandbox-ok":
+    if done.returncode == 0 and done.stdout.strip() == probe.OK:
         return True, f"bwrap works ({bwrap})"
     why = (done.stderr.strip() or done.stdout.strip() or f"exit {done.returncode}").splitlines()
     return False, f"bwrap does not work here: {why[-1][:300]}"
