@@ -36,12 +36,14 @@ from nbformat.v4 import new_code_cell, new_markdown_cell
 import solutions
 
 from . import notebooks, registry
+from .checks import self_check_cell
 from .course import Course
 from .protocol import Variant
 from .variants import PRACTICE_SEED, make_variant, variant_rng
 
-#: The private package the packed modules live under in a practice notebook's kernel.
-PACKAGE = "_selfcheck"
+#: The private package the packed modules live under in a practice notebook's kernel (the
+#: set-up cell's own name: underscored there, as every name it leaves in a student's notebook).
+PACKAGE = self_check_cell._PACKAGE
 #: Engine modules a practice notebook may carry: the protocol's types, the limits, the check
 #: runner and the self-check, the expression reader (and the lock it takes).
 ENGINE_MODULES = frozenset({
@@ -50,7 +52,7 @@ ENGINE_MODULES = frozenset({
     "autograder.execution.exports",
 })
 #: The oldest Python the packed modules are run on (the project's ``requires-python``).
-MIN_PYTHON = (3, 11)
+MIN_PYTHON = self_check_cell._MIN_PYTHON
 #: Practice sets per exercise that ``practice`` writes unless told otherwise.
 DEFAULT_COUNT = 3
 #: The folder that holds the first-party packages (the checkout, or site-packages when
@@ -226,66 +228,36 @@ def payload(variant: Variant) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------- the notebook
-_SETUP = '''\
-# The self-check of this practice set: run this cell once (nothing to edit here). It holds the
-# grader's own checks and this set's key, packed, so that each test cell below says whether
-# your value is right, with the grader's tolerances, without the course's software.
-import base64 as _b64
-import importlib.abc as _abc
-import importlib.util as _util
-import json as _json
-import sys as _sys
-import zlib as _zlib
-
-_PACKED = (
-{packed}
-)
+#: The line of the set-up cell's source that :func:`setup_cell` replaces with the payload.
+_PACKED_LINE = re.compile(r'^_PACKED = ""(  #.*)?$', re.M)
 
 
-class _Packed(_abc.MetaPathFinder, _abc.Loader):
-    """Serves the packed modules, all under the private package name {package}."""
+def setup_cell(packed_text: str) -> str:
+    """The source of a practice set's self-check cell: :mod:`.checks.self_check_cell`, read from
+    its file, with ``packed_text`` (:func:`packed`) on its ``_PACKED`` line.
 
-    def __init__(self, data):
-        self.modules, self.packages = data["modules"], set(data["packages"])
+    Only that line changes, so the cell runs the code its tests run.
 
-    def find_spec(self, name, path=None, target=None):
-        if name not in self.modules:
-            return None
-        return _util.spec_from_loader(name, self, is_package=name in self.packages)
+    Raises
+    ------
+    PracticeError
+        When the module does not have exactly one ``_PACKED = ""`` line.
 
-    def create_module(self, spec):
-        return None
+    Examples
+    --------
+    >>> cell = setup_cell("A" * 100)  # lines of 96 characters
+    >>> cell.count('\\n_PACKED = (\\n    "' + "A" * 96 + '"\\n    "AAAA"\\n)\\n')
+    1
+    """
+    source = Path(self_check_cell.__file__).read_text(encoding="utf-8")
+    found = _PACKED_LINE.findall(source)
+    if len(found) != 1:
+        raise PracticeError(f"{self_check_cell.__file__} must have one line `_PACKED = \"\"` "
+                            f"for the payload, not {len(found)}")
+    lines = "\n".join(f'    "{line}"' for line in textwrap.wrap(packed_text, 96))
+    # a function, not a replacement string: re.sub would read backslashes in it
+    return _PACKED_LINE.sub(lambda _: f"_PACKED = (\n{lines}\n)", source)
 
-    def exec_module(self, module):
-        code = compile(self.modules[module.__name__], f"<self-check {{module.__name__}}>", "exec")
-        exec(code, module.__dict__)
-
-
-def _self_check():
-    if _sys.version_info < {min_python}:  # noqa: UP036 - a student's Python, not ours
-        raise RuntimeError("the self-check needs Python {python} or newer, this is "
-                           + _sys.version.split()[0])
-    data = _json.loads(_zlib.decompress(_b64.b64decode(_PACKED)))
-    missing = [m for m in data["requires"] if _util.find_spec(m) is None]
-    if missing:
-        raise ModuleNotFoundError("the self-check needs " + ", ".join(missing)
-                                  + ": pip install " + " ".join(missing))
-    for name in [m for m in _sys.modules if m.split(".")[0] == "{package}"]:
-        del _sys.modules[name]  # a re-run loads this notebook's own copy afresh
-    _sys.meta_path[:] = [f for f in _sys.meta_path if type(f).__name__ != "_Packed"]
-    _sys.meta_path.insert(0, _Packed(data))
-    from {package}.autograder.checks.practice_check import SelfCheck
-    from {package}.autograder.protocol import Plan, Variant
-    from {package}.exercise import checks
-
-    return SelfCheck([getattr(checks, name) for name in data["checks"]],
-                     Variant.from_json(data["variant"]),
-                     Plan(data["plan"]["exports"], data["plan"]["private"]))
-
-
-self_check = _self_check()
-print("Self-check ready: each test cell now judges your value as the grader would.")
-'''
 
 _NOTE = """**Practice set {k} of {count}** (`{name}`). Public numbers, the same for everyone, and
 not graded. Run the self-check cell below once: from then on each test cell also judges your
@@ -316,9 +288,7 @@ def practice_notebook(assignment: str, k: int, count: int, course: Course):
     course.ensure_master(assignment)
     variant = practice_variant(assignment, k)
     nb = notebooks.personalize(notebooks.read(course.release_path(assignment)), variant)
-    text = textwrap.wrap(packed(payload(variant)), 96)
-    setup = _SETUP.format(package=PACKAGE, packed="\n".join(f'    "{line}"' for line in text),
-                          min_python=MIN_PYTHON, python=".".join(map(str, MIN_PYTHON)))
+    setup = setup_cell(packed(payload(variant)))
     for cell in nb.cells:
         if cell.cell_type == "code":
             cell.outputs, cell.execution_count = [], None
@@ -382,4 +352,4 @@ def write_practice(out: Path | str, count: int = DEFAULT_COUNT,
 
 __all__ = ["DEFAULT_COUNT", "ENGINE_MODULES", "PACKAGE", "Bundle", "PracticeError", "bundle",
            "notebook_payload", "payload", "practice_notebook", "practice_path", "practice_plan",
-           "practice_variant", "write_practice"]
+           "practice_variant", "setup_cell", "write_practice"]

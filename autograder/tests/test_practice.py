@@ -290,7 +290,8 @@ def test_the_sets_ask_for_the_python_the_project_requires():
     requires = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["requires-python"]
     assert requires == ">=" + ".".join(map(str, MIN_PYTHON))
     setup = next(c for c in notebooks.read(SITE_SETS[0]).cells if c.id == "practice-self-check")
-    assert f"_sys.version_info < {MIN_PYTHON}" in setup.source
+    assert f"\n_MIN_PYTHON = {MIN_PYTHON}\n" in setup.source
+    assert "if _sys.version_info < _MIN_PYTHON:" in setup.source
 
 
 def test_the_command_writes_the_sets_asked_for_and_names_bad_input(tmp_path, capsys):
