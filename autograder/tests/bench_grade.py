@@ -111,7 +111,7 @@ PHASES = (
     ("kernel teardown: kill, reap the uid", None, "close"),
     ("checks, in the grader", grading, "evaluate"),
     ("recording: nbgrader autograde", grading, "record_in_gradebook"),
-    ("result file and store writes", grading, "_finish"),
+    ("the store's writes", grading, "_finish"),
 )
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -32,13 +31,11 @@ def test_kill_mid_batch_then_regrade(tmp_path):
     cmd = [sys.executable, "-m", "autograder", "--course", str(course.root), "grade",
            "transmission", "--jobs", "1"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    results = course.path("autograder", "results", "transmission")
+    recorded = "SELECT COUNT(*) AS n FROM results WHERE recorded = 1"
     deadline = time.monotonic() + 120
-    try:
+    try:  # cut the batch once its first grading is recorded (the store's one result row)
         while time.monotonic() < deadline and proc.poll() is None:
-            done = [json.loads(p.read_text()) for p in results.glob("*.json")] \
-                if results.exists() else []
-            if any(r.get("recorded") for r in done):
+            if course.store.inspect(recorded)[0]["n"]:
                 break
             time.sleep(0.05)
     finally:
