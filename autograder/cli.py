@@ -280,7 +280,7 @@ def _print_deadlines(course) -> None:
         print(f"{name}\tdue {entry.get('due') or '(no due date)'}")
         for student, until in sorted(entry.get("extensions", {}).items()):
             print(f"  {student}\tuntil {until}")
-    print(f"late policy: {deadlines.policy(course.root).describe()}")
+    print(f"late policy: {deadlines.late_policy(course.root).describe()}")
 
 
 def _grade(course, args: argparse.Namespace) -> int:

@@ -166,7 +166,7 @@ def _save(root: Path, data: dict[str, Any], change: dict[str, Any]) -> None:
     write_json(path_of(root), data)
 
 
-def policy(root: Path) -> LatePolicy:
+def late_policy(root: Path) -> LatePolicy:
     return LatePolicy.from_json(load(root)["late_policy"])
 
 

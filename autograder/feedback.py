@@ -27,7 +27,7 @@ from .store import file_lock
 __all__ = ["generate", "page", "polished"]
 
 
-def _api(course: Course, level: str = ""):
+def _feedback_api(course: Course, level: str = ""):
     """nbgrader's API for feedback pages at ``level`` ("": each student's level now)."""
     from nbconvert.preprocessors import CSSHTMLHeaderPreprocessor
     from nbgrader.preprocessors import ClearHiddenTests, GetGrades
@@ -65,7 +65,7 @@ def generate(
         else []
     workers = min(max(1, jobs or os.cpu_count() or 1), len(students) or 1)
     if workers == 1:
-        api = _api(course)
+        api = _feedback_api(course)
         written = []
         for student in students:
             written.append(_locked_page(course, assignment, student, api))
@@ -104,7 +104,7 @@ _WORKER: dict[str, Any] = {}
 
 def _worker_start(root: str) -> None:
     course = Course(Path(root))
-    _WORKER.update(course=course, api=_api(course))
+    _WORKER.update(course=course, api=_feedback_api(course))
 
 
 def _worker_page(assignment: str, student: str) -> Path:
@@ -118,7 +118,7 @@ def page(course: Course, assignment: str, student: str, api: Any = None,
     path."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = _generate_feedback(api or _api(course, level), assignment, student)
+        result = _generate_feedback(api or _feedback_api(course, level), assignment, student)
     path = course.feedback_path(assignment, student)
     if not result["success"] or not path.exists():
         raise CourseError(f"feedback for {student}/{assignment} failed: "

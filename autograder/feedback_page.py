@@ -43,7 +43,7 @@ from typing import Any
 from nbformat import NotebookNode
 from nbformat.v4 import new_markdown_cell, new_output
 
-from .policy import LEVELS, check_level
+from .policy import at_least, check_level
 from .protocol import Part, PartResult
 from .results import Result
 from .settings import MAX_LINE_CHARS, MAX_SENTENCE_CHARS, MAX_TRACEBACK_LINES
@@ -146,7 +146,7 @@ def shows(level: str, what: str) -> bool:
     """
     lowest = {"score": "score", "parts": "score", "hint": "hints", "traceback": "hints",
               "sentence": "full", "drawing": "full"}[what]
-    return LEVELS.index(check_level(level)) >= LEVELS.index(lowest)
+    return at_least(level, lowest)
 
 
 def hint_of(part: PartResult) -> str:

@@ -398,7 +398,7 @@ class CourseLatePenalty(LateSubmissionPlugin):
 
     def late_submission_penalty(self, student_id: str, score: float,
                                 total_seconds_late: float) -> float | None:
-        policy = deadlines.policy(Path(self.course_root))
+        policy = deadlines.late_policy(Path(self.course_root))
         penalty = policy.penalty(float(score or 0), total_seconds_late)
         return penalty or None
 

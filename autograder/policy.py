@@ -46,6 +46,15 @@ def check_level(level: str) -> str:
     return level
 
 
+def at_least(level: str, lowest: str) -> bool:
+    """Whether feedback ``level`` shows at least what ``lowest`` shows (the levels' one order).
+
+    >>> at_least("hints", "score"), at_least("score", "hints"), at_least("full", "full")
+    (True, False, True)
+    """
+    return LEVELS.index(check_level(level)) >= LEVELS.index(check_level(lowest))
+
+
 def _t(text: str) -> datetime:
     return parse_time(text)
 
@@ -58,7 +67,7 @@ class Policy:
     def __post_init__(self) -> None:
         for level in (self.before_due, self.after_due):
             check_level(level)
-        if LEVELS.index(self.after_due) < LEVELS.index(self.before_due):
+        if not at_least(self.after_due, self.before_due):
             raise CourseError(f"feedback after the due date ({self.after_due}) cannot show less "
                               f"than before it ({self.before_due})")
 

@@ -5,7 +5,7 @@ one notebook, :func:`run_notebooks` for many in parallel, and :func:`sandbox_sta
 whether bubblewrap works on this machine (:func:`require_sandbox` raises if it does not).
 """
 
-from .results import CellOutcome, Limits, RunResult
+from .outcomes import CellOutcome, Limits, RunResult
 from .runner import run_notebook, run_notebooks
 from .sandbox import SandboxUnavailable, require_sandbox, sandbox_status
 

@@ -15,7 +15,7 @@ from typing import Any
 from . import messages
 from .capture import CappedText
 from .channels import Channels, KernelDied
-from .results import Limits
+from .outcomes import Limits
 
 _IDLE_GRACE = 1.0  # after the reply, how long to wait for the last outputs on iopub
 

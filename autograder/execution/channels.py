@@ -27,7 +27,7 @@ import zmq
 from jupyter_client.session import Session
 from zmq.utils.monitor import recv_monitor_message
 
-from .results import Limits
+from .outcomes import Limits
 
 _POLL_MS = 50  # how often a waiting grader looks at whether the kernel process still lives
 _SEND_TIMEOUT_MS = 1000

@@ -24,8 +24,8 @@ from typing import Any
 from jupyter_client.session import Session
 
 from .channels import Channels, KernelDied
+from .outcomes import Limits
 from .processes import KernelProcess
-from .results import Limits
 from .sandbox import allocate_uid, kernel_argv, kernel_env, release_uid
 
 __all__ = ["Kernel", "KernelDied"]

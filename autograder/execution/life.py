@@ -18,7 +18,7 @@ from .call import Call, Exec
 from .capture import one_line
 from .channels import KernelDied
 from .kernel import Kernel
-from .results import CellOutcome, Limits
+from .outcomes import CellOutcome, Limits
 from .sandbox import require_sandbox
 
 #: Fresh kernels a run may start to go on with the cells after a failure. The exports may use

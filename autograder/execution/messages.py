@@ -17,7 +17,7 @@ import signal
 from typing import Any
 
 from .capture import one_line
-from .results import CellOutcome, Limits
+from .outcomes import CellOutcome, Limits
 
 
 def restarts_used(restarts: int) -> str:

@@ -11,7 +11,7 @@ from .capture import student_traceback
 from .channels import Channels
 from .exports import export_request, parse_value
 from .life import KernelLife
-from .results import CellOutcome
+from .outcomes import CellOutcome
 
 
 def run_cells(life: KernelLife) -> None:

@@ -60,8 +60,8 @@ from typing import Any
 from . import life, messages, phases
 from .exports import check_source
 from .life import INTERRUPT_GRACE, KernelLife, RunState
+from .outcomes import CellOutcome, Limits, RunResult
 from .replay import replay
-from .results import CellOutcome, Limits, RunResult
 from .sandbox import SandboxUnavailable, require_sandbox
 
 __all__ = ["INTERRUPT_GRACE", "Runner", "run_notebook", "run_notebooks"]

@@ -30,7 +30,7 @@ import threading
 from pathlib import Path
 
 from . import probe
-from .results import Limits
+from .outcomes import Limits
 
 #: Environment variable naming the bwrap executable (tests point it at a broken one).
 BWRAP_ENV = "AUTOGRADER_BWRAP"

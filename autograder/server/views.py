@@ -18,14 +18,13 @@ from typing import Any
 
 from .. import registry
 from ..course import Course
-from ..deadlines import due_of, iso, late_for, load
-from ..deadlines import policy as late_policy
-from ..policy import LEVELS, level_for, policy
+from ..deadlines import due_of, iso, late_for, late_policy, load
+from ..policy import at_least, level_for, policy
 from ..store import Version
 
 
 @dataclass
-class Part:
+class PartView:
     title: str
     points: float
     max_points: float
@@ -48,7 +47,7 @@ class SubmissionView:
     late_by: float | None = None  # seconds past the student's deadline
     penalty: float | None = None
     error: str = ""
-    parts: list[Part] = field(default_factory=list)
+    parts: list[PartView] = field(default_factory=list)
     feedback_url: str | None = None
 
     def to_json(self) -> dict[str, Any]:
@@ -98,14 +97,14 @@ def submission(course: Course, version: Version, level: str) -> SubmissionView:
         job = store.latest_job(version.id)
         view.error = job.error if job else ""
     stored = store.result(version.id)
-    if stored is None or LEVELS.index(level) < LEVELS.index("score"):
+    if stored is None or not at_least(level, "score"):
         return view
     view.score, view.max_score = stored.score, stored.max_score
     late = late_for(course.root, version.assignment, version.student, version.submitted_at,
                     stored.score)
     view.late_by, view.penalty = late.late_by, late.penalty
     titles = {p.grade_id: p.title for p in registry.get(version.assignment).parts}
-    view.parts = [Part(titles.get(p["grade_id"], p["grade_id"]), float(p["points"]),
+    view.parts = [PartView(titles.get(p["grade_id"], p["grade_id"]), float(p["points"]),
                        float(p["max_points"])) for p in stored.result.get("parts", [])]
     if _has_page(course, version, stored, level):
         view.feedback_url = f"/submissions/{version.id}/feedback"  # made when first opened
@@ -136,10 +135,10 @@ def shows_page(level: str) -> bool:
     """Whether ``level`` has a feedback page (``hints`` and ``full``; below, the student's
     page shows the score and the parts' points).
 
-    >>> [shows_page(level) for level in LEVELS]
+    >>> [shows_page(level) for level in ("none", "score", "hints", "full")]
     [False, False, True, True]
     """
-    return LEVELS.index(level) >= LEVELS.index("hints")
+    return at_least(level, "hints")
 
 
 def page_path(course: Course, version: Version, level: str, job_id: int | None) -> Path:

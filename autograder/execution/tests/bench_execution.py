@@ -19,7 +19,7 @@ import time
 
 from nbformat.v4 import new_code_cell, new_notebook
 
-from autograder.execution.results import Limits
+from autograder.execution.outcomes import Limits
 from autograder.execution.runner import run_notebooks
 
 FATAL = {"exit": "import os\nos._exit(1)", "loop": "while True:\n    pass"}
