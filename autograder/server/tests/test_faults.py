@@ -15,7 +15,6 @@ import contextlib
 import errno
 import logging
 import os
-import sqlite3
 import subprocess
 import time
 from collections.abc import Iterator
@@ -110,7 +109,7 @@ def test_an_exception_in_the_claim_step_restarts_the_worker_and_healthz_says_so(
     def claim(owner: str, **kwargs):
         calls.append(time.monotonic())
         if len(calls) == 1:
-            raise sqlite3.OperationalError("disk I/O error")
+            raise autograder.store.OperationalError("disk I/O error")
         return real(owner, **kwargs)
 
     monkeypatch.setattr(course.store, "claim", claim)
@@ -255,7 +254,7 @@ def full_store(monkeypatch) -> Iterator[None]:
     @contextlib.contextmanager
     def full(self):
         with real(self):
-            raise sqlite3.OperationalError("database or disk is full")
+            raise autograder.store.OperationalError("database or disk is full")
             yield  # pragma: no cover
 
     with monkeypatch.context() as m:

@@ -441,7 +441,6 @@ def test_a_launch_on_a_full_disk_is_507_with_a_sentence(tool_site, platform, mon
     """A launch stores its nonce, the person's link and a session token: on a full disk it
     is the app's 507 and its sentence, not a refused launch (400), and stores nothing."""
     import contextlib
-    import sqlite3
 
     import autograder.store
     from autograder.server.base import STORE_FULL
@@ -452,7 +451,7 @@ def test_a_launch_on_a_full_disk_is_507_with_a_sentence(tool_site, platform, mon
     @contextlib.contextmanager
     def full(self):
         with real(self):
-            raise sqlite3.OperationalError("database or disk is full")
+            raise autograder.store.OperationalError("database or disk is full")
             yield  # pragma: no cover
 
     form = begin(client, platform, "ann")  # the login step stores nothing of the course
