@@ -12,6 +12,7 @@ in feedback is plain text).
 from __future__ import annotations
 
 import os
+import shutil
 import warnings
 import zipfile
 from collections.abc import Callable
@@ -22,7 +23,7 @@ from . import registry
 from .course import Course, CourseError
 from .feedback_page import TEMPLATE, exporter_config, polished
 from .policy import check_level
-from .store import file_lock
+from .store import Version, file_lock
 
 __all__ = ["generate", "page", "polished"]
 
@@ -218,3 +219,61 @@ def write_zip(course: Course, assignment: str, pages: list[Path], dest: Path,
         raise CourseError(f"{dest}: not written: no student's feedback can be named for "
                           f"{lms}'s upload ({'; '.join(left_out) or 'no feedback pages'})")
     return write_members(dest, members), left_out
+
+
+# ---------------------------------------------------------------- a version's kept pages
+def page_path(course: Course, version: Version, level: str, job_id: int | None) -> Path:
+    """Where the feedback page of ``version`` at ``level`` is kept: ``<version>.html`` for
+    ``full`` (its path is stored with the grading), ``<version>.<level>.<job>.html`` below
+    (named for the grading it shows)."""
+    full = course.version_feedback_path(version.assignment, version.student, version.id)
+    return full if level == "full" else full.with_name(f"{version.id}.{level}.{job_id}.html")
+
+
+def write_version_page(course: Course, version, level: str = "full",
+                       job_id: int | None = None) -> str:
+    """nbgrader's feedback page of ``version`` (its student's recorded, latest one) at feedback
+    ``level``, kept beside the version; its path relative to the course. The caller holds
+    the gradebook lock. ``job_id``: the grading it shows (names a page below ``full``)."""
+    made = page(course, version.assignment, version.student, level=level)
+    target = page_path(course, version, level, job_id)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(made, target)
+    return str(target.relative_to(course.root))
+
+
+def version_page(course: Course, version, level: str = "full") -> str:
+    """The feedback page of ``version`` at ``level`` (``hints`` or ``full``): the stored one,
+    else made now while ``version`` is still its student's latest recorded one (autograded/
+    holds that one only); "" when there is none to make."""
+    stored = course.store.result(version.id)
+    if stored is None or not stored.recorded:
+        return ""
+    if level != "full":
+        return _level_page(course, version, level)
+    if stored.feedback:
+        return stored.feedback
+    with file_lock(course.lock_path("gradebook")):
+        current = course.store.current(version.assignment, version.student)
+        stored = course.store.result(version.id)
+        if stored.feedback:
+            return stored.feedback
+        if current is None or current.id != version.id:
+            return ""
+        path = write_version_page(course, version)
+    course.store.set_feedback(stored.job_id, path)
+    return path
+
+
+def _level_page(course: Course, version, level: str) -> str:
+    """The page of ``version`` below ``full``: a file named for the grading it shows (a
+    regrade's page is another file, so an old one is never shown for a new grading)."""
+    with file_lock(course.lock_path("gradebook")):
+        stored = course.store.result(version.id)
+        target = page_path(course, version, level, stored.job_id)
+        if target.exists():
+            return str(target.relative_to(course.root))
+        current = course.store.current(version.assignment, version.student)
+        if current is None or current.id != version.id:
+            return ""
+        return write_version_page(course, version, level, stored.job_id)

@@ -13,11 +13,11 @@ from starlette.responses import FileResponse, HTMLResponse, RedirectResponse, Re
 from starlette.routing import Route
 
 from .. import registry
+from ..feedback import version_page
 from ..identity import Identity, resolve
 from . import auth, views
 from .base import MAX_BODY_BYTES, SANDBOXED_CSP, Problem, server
 from .handins import receive
-from .workers import version_page
 
 NOT_FOUND = "There is nothing here for you."
 

@@ -13,10 +13,9 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 from datetime import UTC, datetime
-from pathlib import Path
 from typing import Any
 
-from .. import registry
+from .. import feedback, registry
 from ..course import Course
 from ..deadlines import due_of, iso, late_for, late_policy, load
 from ..policy import at_least, level_for, policy
@@ -141,20 +140,12 @@ def shows_page(level: str) -> bool:
     return at_least(level, "hints")
 
 
-def page_path(course: Course, version: Version, level: str, job_id: int | None) -> Path:
-    """Where the feedback page of ``version`` at ``level`` is kept: ``<version>.html`` for
-    ``full`` (its path is stored with the grading), ``<version>.<level>.<job>.html`` below
-    (named for the grading it shows)."""
-    full = course.version_feedback_path(version.assignment, version.student, version.id)
-    return full if level == "full" else full.with_name(f"{version.id}.{level}.{job_id}.html")
-
-
 def _has_page(course: Course, version: Version, stored, level: str) -> bool:
     """A page at ``level`` is kept, or can be made (``version`` is the latest recorded)."""
     if not shows_page(level):
         return False
     kept = (stored.feedback if level == "full"
-            else page_path(course, version, level, stored.job_id).exists())
+            else feedback.page_path(course, version, level, stored.job_id).exists())
     return bool(kept) or (stored.recorded and _latest(course, version))
 
 

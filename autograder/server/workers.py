@@ -21,7 +21,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import queue
-import shutil
 import threading
 import time
 from collections.abc import Callable
@@ -31,8 +30,7 @@ from ..course import Course
 from ..execution import Limits
 from ..policy import level_for
 from ..settings import MIN_FREE_BYTES, WORKER_RETRY_FIRST, WORKER_RETRY_MAX
-from ..store import LEASE_SECONDS, Job, file_lock, free_bytes, no_room, owner_name
-from . import views
+from ..store import LEASE_SECONDS, Job, free_bytes, no_room, owner_name
 
 log = logging.getLogger("autograder.server")
 #: What ``/healthz`` says of workers paused by a full disk.
@@ -306,53 +304,4 @@ class Workers:
         version = job.version
         if level_for(self.course, version.assignment, version.student) != "full":
             return ""
-        return write_version_page(self.course, version)
-
-
-def write_version_page(course: Course, version, level: str = "full",
-                       job_id: int | None = None) -> str:
-    """nbgrader's feedback page of ``version`` (its student's recorded, latest one) at feedback
-    ``level``, kept beside the version; its path relative to the course. The caller holds
-    the gradebook lock. ``job_id``: the grading it shows (names a page below ``full``)."""
-    page = feedback.page(course, version.assignment, version.student, level=level)
-    target = views.page_path(course, version, level, job_id)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(page, target)
-    return str(target.relative_to(course.root))
-
-
-def version_page(course: Course, version, level: str = "full") -> str:
-    """The feedback page of ``version`` at ``level`` (``hints`` or ``full``): the stored one,
-    else made now while ``version`` is still its student's latest recorded one (autograded/
-    holds that one only); "" when there is none to make."""
-    stored = course.store.result(version.id)
-    if stored is None or not stored.recorded:
-        return ""
-    if level != "full":
-        return _level_page(course, version, level)
-    if stored.feedback:
-        return stored.feedback
-    with file_lock(course.lock_path("gradebook")):
-        current = course.store.current(version.assignment, version.student)
-        stored = course.store.result(version.id)
-        if stored.feedback:
-            return stored.feedback
-        if current is None or current.id != version.id:
-            return ""
-        path = write_version_page(course, version)
-    course.store.set_feedback(stored.job_id, path)
-    return path
-
-
-def _level_page(course: Course, version, level: str) -> str:
-    """The page of ``version`` below ``full``: a file named for the grading it shows (a
-    regrade's page is another file, so an old one is never shown for a new grading)."""
-    with file_lock(course.lock_path("gradebook")):
-        stored = course.store.result(version.id)
-        target = views.page_path(course, version, level, stored.job_id)
-        if target.exists():
-            return str(target.relative_to(course.root))
-        current = course.store.current(version.assignment, version.student)
-        if current is None or current.id != version.id:
-            return ""
-        return write_version_page(course, version, level, stored.job_id)
+        return feedback.write_version_page(self.course, version)

@@ -602,11 +602,11 @@ def test_the_server_shows_the_hints_page_of_a_version_and_keeps_it(pages):
     """The course server's page of bob's version at ``hints`` (its own call, with the level
     given) is the page ``feedback`` wrote before the due date, kept for the next request;
     its page at ``full`` is the after-due one."""
-    from autograder.server import views, workers
+    from autograder.server import views
 
     course, a = pages.course, "transmission"
     version = course.store.current(a, "bob")
-    kept = workers.version_page(course, version, "hints")
+    kept = feedback.version_page(course, version, "hints")
     path = course.root / kept
     assert kept.endswith(f"{version.id}.hints.{course.store.result(version.id).job_id}.html")
     # the page ``feedback`` wrote before the due date, but made now: against the due date of
@@ -614,10 +614,10 @@ def test_the_server_shows_the_hints_page_of_a_version_and_keeps_it(pages):
     assert _unsaid(path) == _unsaid(page_of(pages, a, "hints"))
     assert "the due date was" in path.read_text(encoding="utf-8")
     made = path.stat().st_mtime_ns
-    assert workers.version_page(course, version, "hints") == kept
+    assert feedback.version_page(course, version, "hints") == kept
     assert path.stat().st_mtime_ns == made  # kept, not made again
     assert views.submission(course, version, "hints").feedback_url is not None
-    full = course.root / workers.version_page(course, version, "full")
+    full = course.root / feedback.version_page(course, version, "full")
     assert _unsaid(full) == _unsaid(page_of(pages, a, "full"))
 
 

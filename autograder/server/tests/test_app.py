@@ -42,10 +42,10 @@ from starlette.exceptions import StarletteDeprecationWarning
 import autograder.store
 from autograder import deadlines, feedback_page, identity, registry
 from autograder.course import Course
+from autograder.feedback import page_path
 from autograder.policy import Policy, policy, set_policy
 from autograder.protocol import PartResult
 from autograder.results import Result, Status
-from autograder.server import views
 from autograder.server.app import create_app
 from autograder.server.base import MAX_BODY_BYTES, SANDBOXED_CSP
 from autograder.settings import (
@@ -268,7 +268,7 @@ def grade(course: Course, vid: int, *, feedback: str | None = None,
     version = course.store.version(vid)
     job = course.store.claim(OWNER, version_id=vid)
     if hints is not None:
-        path = views.page_path(course, version, "hints", job.id)
+        path = page_path(course, version, "hints", job.id)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(hints)
     parts = [PartResult(p.grade_id, pts, p.points, "a sentence")

@@ -35,7 +35,6 @@ from autograder import deadlines, export, feedback, grading, handin, identity, n
 from autograder.course import Course
 from autograder.execution import RunResult
 from autograder.lti import scores, tool
-from autograder.server import workers
 from autograder.server.app import create_app
 from autograder.stress import run_in_process
 from autograder.tests.conftest import release_at
@@ -113,7 +112,7 @@ def record(course: Course, vid: int) -> None:
     values, errors, _ = run_in_process(notebooks.for_execution(job.rebuilt), job.plan.exports)
     run = RunResult("ok", "", [], exports=values, export_errors=errors)
     result = grading.finish_leased(course, job, run, "test",
-                                   after_record=lambda j, _: workers.write_version_page(
+                                   after_record=lambda j, _: feedback.write_version_page(
                                        course, j.version))
     assert result.recorded and result.score == FULL, result
 
