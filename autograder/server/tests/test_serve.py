@@ -472,6 +472,23 @@ def _zip(path: Path, members: dict[str, tuple[bytes, datetime]]) -> Path:
     return path
 
 
+def _waiting(pid: int, quiet: float = 1.0) -> bool:
+    """Whether process ``pid`` has been asleep, using no CPU, for ``quiet`` seconds: a collect
+    whose members are checked and whose first store waits for the write lock (SQLite's busy
+    handler sleeps between tries). A process that only waits for a core is runnable, not
+    asleep, so a busy machine is not mistaken for it."""
+    def sample() -> tuple[str, int]:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return fields[0], int(fields[11]) + int(fields[12])  # state, utime + stime
+
+    state, cpu = sample()
+    if state != "S":
+        return False
+    time.sleep(quiet)  # the length of the quiet spell observed, not a wait for the collect
+    state_after, cpu_after = sample()
+    return state_after == "S" and cpu_after == cpu
+
+
 def test_two_collects_at_once_and_a_grade_during_a_collect(tmp_path):
     course = Course(tmp_path / "course")
     students = [f"c{i:03d}" for i in range(100)]
@@ -491,15 +508,21 @@ def test_two_collects_at_once_and_a_grade_during_a_collect(tmp_path):
     zip_c = _zip(tmp_path / "c.zip", {f"{s}.ipynb": (edited_release(course, s, "C"), t_c)
                                       for s in graded})
 
-    # a member's date is never its submission time: --submitted-at gives each zip's
-    collects = [cli_popen(course.root, "collect", ASSIGNMENT, "--submitted-at", iso(t), str(z),
-                          log=tmp_path / f"{n}.log")
-                for n, z, t in (("a", zip_a, t_a), ("b", zip_b, t_b))]
+    # a member's date is never its submission time: --submitted-at gives each zip's. The two
+    # store at once by construction, however slow either start is on a busy machine: the test
+    # holds the store's write lock until both have checked their members and wait to store.
+    with store.transaction():
+        collects = [cli_popen(course.root, "collect", ASSIGNMENT, "--submitted-at", iso(t),
+                              str(z), log=tmp_path / f"{n}.log")
+                    for n, z, t in (("a", zip_a, t_a), ("b", zip_b, t_b))]
+        wait_until("both collects wait for the store's write lock",
+                   lambda: all(_waiting(p.pid) for p in collects), START_SECONDS, interval=0.2)
     for n, proc in zip("ab", collects, strict=True):
         assert proc.wait(timeout=180) == 0, (tmp_path / f"{n}.log").read_text()[-3000:]
     _stored_once(course, 200)
-    spans = [store.inspect("SELECT MIN(received_at) AS a, MAX(received_at) AS b FROM versions "
-                         "WHERE origin LIKE ?", (f"%{z.name}:%",))[0] for z in (zip_a, zip_b)]
+    # the rows' ids are their order of arrival (received_at is to the second: too coarse)
+    spans = [store.inspect("SELECT MIN(id) AS a, MAX(id) AS b FROM versions "
+                           "WHERE origin LIKE ?", (f"%{z.name}:%",))[0] for z in (zip_a, zip_b)]
     assert spans[0]["a"] < spans[1]["b"] and spans[1]["a"] < spans[0]["b"], (
         "the two collects did not store at the same time", [dict(r) for r in spans])
     for s in students:  # the later time counts, whichever collect stored first
