@@ -17,7 +17,6 @@ assignment, first in exam order though released second.
 from __future__ import annotations
 
 import base64
-import contextlib
 import csv
 import errno
 import hashlib
@@ -54,6 +53,8 @@ from autograder.settings import (
     HANDINS_PER_WINDOW,
     MAX_SUBMISSION_BYTES,
 )
+
+from .store_faults import full_store
 
 with warnings.catch_warnings():  # "install httpx2 instead": starlette's own test client
     warnings.simplefilter("ignore", StarletteDeprecationWarning)
@@ -1055,20 +1056,10 @@ def test_a_full_disk_is_507_and_nothing_half_stored(site: Site, monkeypatch, fai
 
 def test_a_full_database_is_507_and_leaves_no_file(site: Site, monkeypatch) -> None:
     """The disk fills up between the notebook's file and its row: SQLite cannot write."""
-
-    real = autograder.store.Store.transaction
-
-    @contextlib.contextmanager
-    def full(self) -> Iterator[None]:
-        with real(self):  # SQLite's own error inside the store's transaction
-            raise autograder.store.OperationalError("database or disk is full")
-            yield  # pragma: no cover
-
     token, data = site.token("ann"), own(site.course, A, "ann")
-    monkeypatch.setattr(autograder.store.Store, "transaction", full)
-    r = api_hand_in(site.client, token, A, data)
+    with full_store(monkeypatch):
+        r = api_hand_in(site.client, token, A, data)
     refused(r, 507, "the course's disk is full: nothing was stored")
-    monkeypatch.undo()
     assert stored(site.course) == ([], {}, [])
 
 

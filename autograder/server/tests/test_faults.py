@@ -37,6 +37,7 @@ from autograder.tests.fixtures.samples import fill
 from autograder.utc import iso
 
 from .live import wait_until
+from .store_faults import full_store
 from .test_app import (
     A,
     Site,
@@ -246,22 +247,6 @@ def test_healthz_fails_below_the_free_bytes_it_needs(site, monkeypatch) -> None:
 
 
 # ---------------------------------------------------------------------- 507 on every write
-@contextlib.contextmanager
-def full_store(monkeypatch) -> Iterator[None]:
-    """Every transaction of the store fails as SQLite does on a full disk."""
-    real = autograder.store.Store.transaction
-
-    @contextlib.contextmanager
-    def full(self):
-        with real(self):
-            raise autograder.store.OperationalError("database or disk is full")
-            yield  # pragma: no cover
-
-    with monkeypatch.context() as m:
-        m.setattr(autograder.store.Store, "transaction", full)
-        yield
-
-
 def test_every_write_on_a_full_disk_is_507_with_a_sentence_and_reads_go_on(site,
                                                                            monkeypatch) -> None:
     """The instructor's forms (a regrade: the store; an extension: a course file), both

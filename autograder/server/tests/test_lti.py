@@ -440,23 +440,14 @@ def test_rotating_a_students_link_ends_their_lti_session_too(tool_site, platform
 def test_a_launch_on_a_full_disk_is_507_with_a_sentence(tool_site, platform, monkeypatch):
     """A launch stores its nonce, the person's link and a session token: on a full disk it
     is the app's 507 and its sentence, not a refused launch (400), and stores nothing."""
-    import contextlib
-
-    import autograder.store
     from autograder.server.base import STORE_FULL
 
+    from .store_faults import full_store
+
     course, client = tool_site
-    real = autograder.store.Store.transaction
-
-    @contextlib.contextmanager
-    def full(self):
-        with real(self):
-            raise autograder.store.OperationalError("database or disk is full")
-            yield  # pragma: no cover
-
     form = begin(client, platform, "ann")  # the login step stores nothing of the course
-    monkeypatch.setattr(autograder.store.Store, "transaction", full)
-    r = client.post("/lti/launch", data=form, follow_redirects=False)
+    with full_store(monkeypatch):
+        r = client.post("/lti/launch", data=form, follow_redirects=False)
     assert r.status_code == 507 and problem(r) == STORE_FULL, (r.status_code, problem(r))
     monkeypatch.undo()
     assert people.linked(course, platform.issuer, "a1f0") is None
