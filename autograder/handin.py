@@ -119,8 +119,10 @@ def hand_in(course: Course, assignment: str, student: str, data: bytes, when: da
     check_owner(course, assignment, student, data, origin, strict=strict)
     before = course.store.current(assignment, student)
     sha = hashlib.sha256(data).hexdigest()
+    # Bytes stored before (live, or a version the instructor dropped) replace nothing: they
+    # are that version again, so only new bytes need the tick.
     if (not replace_graded and before is not None and course.store.state(before) == "graded"
-            and all(v.sha256 != sha for v in course.store.versions(assignment, student))):
+            and course.store.version_by_bytes(assignment, student, sha) is None):
         raise Refused("You already have a graded hand-in of this assignment: tick \"replace my "
                       "graded hand-in\" to hand in this one instead.", 409)
     version, new = course.store.add_version(assignment, student, data, when, time_from, via,

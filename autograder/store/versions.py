@@ -187,6 +187,10 @@ class VersionRecords:
                                                                r["o_member"], r["o_source"]),
                                        r["o_at"])) for r in rows]
 
+    def version_by_bytes(self, assignment: str, student: str, sha: str) -> Version | None:
+        """The stored version (live or dropped) of those bytes (their SHA-256), or None."""
+        return self._by_sha(assignment, student, sha)
+
     def _by_sha(self, assignment: str, student: str, sha: str) -> Version | None:
         rows = self._rows("SELECT * FROM versions WHERE assignment = ? AND student = ? AND "
                           "sha256 = ?", (assignment, student, sha))

@@ -19,8 +19,9 @@ import pytest
 from autograder import cli, deadlines, handin, lms_zip, settings
 from autograder.course import Course
 from autograder.deadlines import iso
+from autograder.results import Result, Status
 
-from .conftest import release_at, unsigned
+from .conftest import release_at, store_result, unsigned
 from .fixtures.engine import NAME, marked
 
 A = NAME
@@ -229,3 +230,26 @@ def test_a_canvas_name_of_a_decomposed_roster_name_is_matched():
     the roster side must be composed before Canvas's cleaning, in lms_zip.py."""
     roster = {"zoe": {"name": unicodedata.normalize("NFD", "Zoë Ångström")}}
     assert lms_zip.match("ångströmzoë_31_1_a.ipynb", roster).student == "zoe"
+
+
+def test_the_bytes_of_a_dropped_version_need_no_replace_tick(course):
+    """A graded student hands in again, without the page's "replace" tick, the bytes of a
+    version the instructor dropped: they are that version (stored once, still aside) and
+    replace nothing, so they are not refused as a replacement (409); new bytes are."""
+    when = datetime.now(UTC) - timedelta(minutes=5)
+    first = _hand_in(course, "ann", "one", when).version
+    second = _hand_in(course, "ann", "two", when + timedelta(minutes=1)).version
+    course.store.drop_version(A, "ann", second.id)
+    store_result(course, A, "ann", Result(A, "ann", Status.GRADED, recorded=True))
+    assert course.store.state(course.store.current(A, "ann")) == "graded"
+    again = handin.hand_in(course, A, "ann", _nb(course, "ann", "two").encode(),
+                           datetime.now(UTC), "the server's clock", "web", "two.ipynb",
+                           strict=False, replace_graded=False)
+    assert (again.version.id, again.new, again.replaces) == (second.id, False, None)
+    assert course.store.current(A, "ann").id == first.id  # still aside
+    with pytest.raises(handin.Refused, match="tick") as refused:
+        handin.hand_in(course, A, "ann", _nb(course, "ann", "three").encode(),
+                       datetime.now(UTC), "the server's clock", "web", "three.ipynb",
+                       strict=False, replace_graded=False)
+    assert refused.value.status == 409
+
