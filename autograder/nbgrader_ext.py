@@ -67,6 +67,9 @@ from .store import Store
 #: it to :class:`RecordChecks` in memory (under the recorders' lock) and stores it in the
 #: course's store right after, so no file stands between the two.
 _RECORDING: dict[tuple[str, str, str], Result] = {}
+#: The store of each course directory, opened once per process (the page preprocessors get
+#: only the directory).
+_STORES: dict[str, Store] = {}
 
 
 @contextlib.contextmanager
@@ -98,9 +101,6 @@ def _stored(layout: Layout, assignment: str, student: str) -> tuple[Result, Vari
         return None
     return Result.from_json(row.result), variant
 
-
-#: The store of each course directory, opened once per process.
-_STORES: dict[str, Store] = {}
 
 
 class RecordChecks(NbGraderPreprocessor):

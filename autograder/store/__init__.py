@@ -26,12 +26,6 @@ row commits, and the caller answers only after the commit.
 
 from __future__ import annotations
 
-import contextlib
-import time
-from collections.abc import Iterator
-from dataclasses import dataclass
-
-from ..utc import from_iso
 from .database import (
     DB_NAME,
     Database,
@@ -57,6 +51,7 @@ from .jobs import (
     MAX_ATTEMPTS,
     Job,
     JobRecords,
+    QueueHealth,
     StoredResult,
     VersionClaim,
     owner_name,
@@ -75,52 +70,9 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class QueueHealth:
-    """The grading queue as ``/healthz`` reports it: jobs waiting, jobs leased, and the age in
-    seconds of the oldest of them (None when there is none)."""
-
-    queued: int
-    running: int
-    oldest_age: float | None
-
-
 class Store(VersionRecords, JobRecords, PeopleRecords, LtiRecords, Database):
     """The course's store (see the module docstring). Each call opens its own connection,
     so a Store is safe to share between threads and processes."""
-
-    def queue_health(self, now: float | None = None) -> QueueHealth:
-        """How long the queue is and how old its oldest unfinished job is (queued or leased:
-        a job that stays leased for ever is as stuck as one never taken).
-
-        >>> import tempfile
-        >>> from autograder.utc import from_iso
-        >>> s = Store(tempfile.mkdtemp())
-        >>> s.queue_health()
-        QueueHealth(queued=0, running=0, oldest_age=None)
-        >>> _ = s.add_version("a", "ann", b"{}", from_iso("2014-11-21T09:00Z"), "t", "cli", "x")
-        >>> h = s.queue_health(now=time.time() + 100)
-        >>> h.queued, h.running, 99 <= h.oldest_age <= 102
-        (1, 0, True)
-        """
-        rows = self._rows("SELECT state, COUNT(*) AS n, MIN(created_at) AS oldest FROM jobs "
-                          "WHERE state IN ('queued', 'running') GROUP BY state")
-        counts = {r["state"]: int(r["n"]) for r in rows}
-        oldest = [from_iso(r["oldest"]).timestamp() for r in rows if r["oldest"]]
-        now = time.time() if now is None else now
-        return QueueHealth(counts.get("queued", 0), counts.get("running", 0),
-                           max(0.0, now - min(oldest)) if oldest else None)
-
-    @contextlib.contextmanager
-    def kept_open(self) -> Iterator[None]:
-        """One connection held open for the block (the course server's life). SQLite deletes
-        the WAL and its shared-memory file when a database's last connection closes and makes
-        them again at the next open; on a full disk that open fails ("disk I/O error"), so
-        without a connection kept open even a read fails. Held open, reads keep working on a
-        full disk, and writes fail only once the WAL cannot grow (as :class:`StoreFull`)."""
-        with self._connect() as db:
-            db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()  # maps the WAL index
-            yield
 
     def sweep_leftovers(self, older_than: float = 60.0) -> tuple[int, int]:
         """Remove version files no row names and unfinished temporary files (what a

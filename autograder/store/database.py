@@ -84,6 +84,17 @@ class Database:
                     raise StoreFull("the course's disk is full: nothing was stored") from None
                 raise
 
+    @contextlib.contextmanager
+    def kept_open(self) -> Iterator[None]:
+        """One connection held open for the block (the course server's life). SQLite deletes
+        the WAL and its shared-memory file when a database's last connection closes and makes
+        them again at the next open; on a full disk that open fails ("disk I/O error"), so
+        without a connection kept open even a read fails. Held open, reads keep working on a
+        full disk, and writes fail only once the WAL cannot grow (as :class:`StoreFull`)."""
+        with self._connect() as db:
+            db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()  # maps the WAL index
+            yield
+
     def _rows(self, sql: str, args: tuple = ()) -> list[sqlite3.Row]:
         with self._connect() as db:
             return db.execute(sql, args).fetchall()

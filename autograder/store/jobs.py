@@ -30,7 +30,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from ..utc import now_iso
+from ..utc import from_iso, now_iso
 from .database import Connection, Row
 
 #: Grader failures (not the student's: those are graded results) before a job ends in error.
@@ -78,6 +78,16 @@ class StoredResult:
     feedback: str
     graded_at: str
     result: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class QueueHealth:
+    """The grading queue as ``/healthz`` reports it: jobs waiting, jobs leased, and the age in
+    seconds of the oldest of them (None when there is none)."""
+
+    queued: int
+    running: int
+    oldest_age: float | None
 
 
 class JobRecords:
@@ -242,6 +252,29 @@ class JobRecords:
         ahead = self._rows("SELECT COUNT(*) AS n FROM jobs WHERE state = 'queued' AND id < ?",
                            (rows[0]["id"],))
         return int(ahead[0]["n"]) + 1
+
+    def queue_health(self, now: float | None = None) -> QueueHealth:
+        """How long the queue is and how old its oldest unfinished job is (queued or leased:
+        a job that stays leased for ever is as stuck as one never taken).
+
+        >>> import tempfile
+        >>> from autograder.utc import from_iso
+        >>> from autograder.store import Store
+        >>> s = Store(tempfile.mkdtemp())
+        >>> s.queue_health()
+        QueueHealth(queued=0, running=0, oldest_age=None)
+        >>> _ = s.add_version("a", "ann", b"{}", from_iso("2014-11-21T09:00Z"), "t", "cli", "x")
+        >>> h = s.queue_health(now=time.time() + 100)
+        >>> h.queued, h.running, 99 <= h.oldest_age <= 102
+        (1, 0, True)
+        """
+        rows = self._rows("SELECT state, COUNT(*) AS n, MIN(created_at) AS oldest FROM jobs "
+                          "WHERE state IN ('queued', 'running') GROUP BY state")
+        counts = {r["state"]: int(r["n"]) for r in rows}
+        oldest = [from_iso(r["oldest"]).timestamp() for r in rows if r["oldest"]]
+        now = time.time() if now is None else now
+        return QueueHealth(counts.get("queued", 0), counts.get("running", 0),
+                           max(0.0, now - min(oldest)) if oldest else None)
 
     def queue_counts(self) -> dict[str, int]:
         rows = self._rows("SELECT state, COUNT(*) AS n FROM jobs GROUP BY state")
