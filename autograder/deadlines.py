@@ -38,11 +38,7 @@ from typing import Any
 
 from .course import Course, CourseError, Layout, check_student_id, write_json
 from .settings import LATE_POLICY
-from .utc import (  # noqa: F401 -- STAMP_FORMAT re-exported
-    STAMP_FORMAT,
-    from_stamp,
-    iso,  # noqa: F401 -- re-exported: the course's one time form
-)
+from .utc import from_stamp, iso
 
 DAY = 86_400
 

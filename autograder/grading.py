@@ -34,7 +34,6 @@ import numpy as np
 
 from . import checks, deadlines, notebooks, registry
 from .course import Course, CourseError, write_bytes
-from .deadlines import STAMP_FORMAT
 from .execution import Limits, RunResult, SandboxUnavailable, require_sandbox, run_notebook
 from .execution.exports import figure_export
 from .protocol import PartResult, Plan, Variant
@@ -47,6 +46,7 @@ from .settings import (
     MAX_TRACEBACK_CHARS,
 )
 from .store import LEASE_SECONDS, Job, Store, Version, VersionClaim, file_lock, owner_name
+from .utc import STAMP_FORMAT
 
 log = logging.getLogger("autograder.grading")
 

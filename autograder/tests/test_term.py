@@ -205,7 +205,7 @@ def test_broken_zips_are_refused_with_one_line(tmp_path, capsys):
 # ---------------------------------------------------------------------- 3. versions
 def test_every_version_is_kept_and_the_latest_submitted_is_graded(tmp_path, capsys):
     from autograder import grading
-    from autograder.deadlines import STAMP_FORMAT
+    from autograder.utc import STAMP_FORMAT
 
     course = _course(tmp_path, capsys)
     files = {}
